@@ -1,0 +1,101 @@
+"""Command line: ``exudyn-drive modes | params``.
+
+A user error (bad parameter file, bad option) prints one line per problem and exits with
+status 2; ``--debug`` shows the traceback instead.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .parameters import ParameterError, load_parameters, parameter_table
+
+
+class UserError(Exception):
+    """An error in what the user gave: printed as one line, exit status 2."""
+
+
+def _add_common(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--params", type=Path, metavar="FILE",
+                    help="parameter file (TOML) overriding the default data; only the keys it names")
+    sp.add_argument("--s0", type=float, help="longitudinal creepage before the fault (default: from the data)")
+    sp.add_argument("--speed-kmh", type=float, help="forward speed in km/h (default: from the data)")
+    sp.add_argument("--debug", action="store_true", help="show tracebacks")
+
+
+def _model(args: argparse.Namespace):
+    from .drive import DriveModel
+
+    params = load_parameters(args.params)
+    if args.speed_kmh is not None and not args.speed_kmh > 0:
+        raise UserError(f"option --speed-kmh = {args.speed_kmh}: expected a positive speed in km/h")
+    if args.s0 is not None and not 0 < args.s0 < 0.5:
+        raise UserError(f"option --s0 = {args.s0}: expected a creepage between 0 and 0.5 (exclusive)")
+    speed = None if args.speed_kmh is None else args.speed_kmh / 3.6
+    return DriveModel.build(params, s0=args.s0, speed=speed)
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    from .analysis.modes import modes_report
+
+    rep = modes_report(_model(args))
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    op = rep["operating_point"]
+    print(f"parameters: {rep['parameters']}   s0 = {op['s0']:g}, v = {op['speed_kmh']:g} km/h, N0 = {op['N0']:g} N")
+    print(f"DOF: {rep['n_dof']}  " + ", ".join(f"{k} {v}" for k, v in rep["blocks"].items()))
+    print(f"rigid-body modes of (37): {rep['rigid_body_modes']}")
+    low = rep["lowest_oscillatory"]
+    print(f"lowest oscillatory eigenvalue: {low['re_hz']:.4f} +- {low['im_hz']:.4f}i Hz "
+          f"(zeta {100 * low['zeta']:.2f} %), {low['label']}")
+    print(f"largest real part (stability): {rep['max_real_part_hz']:.4g} Hz")
+    osc = [d for d in rep["damped"] if d["im_hz"] > 0]
+    print("\ndamped modes of (27), by frequency\n  #   Re [Hz]      Im [Hz]   zeta [%]   label")
+    for i, d in enumerate(osc[: args.count]):
+        print(f"{i + 1:3d}   {d['re_hz']:9.4f}   {d['im_hz']:9.3f}   {100 * d['zeta']:8.2f}   {d['label']}")
+    print("\nundamped modes of (37)\n  #   f [Hz]      label")
+    for i, (f, lab) in enumerate(list(zip(rep["undamped_hz"], rep["undamped_labels"]))[: args.count]):
+        print(f"{i + 1:3d}   {f:9.3f}   {lab}")
+    print(f"({len(osc)} oscillatory damped modes in all; --count N shows more, --json gives all)")
+    return 0
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    load_parameters(args.params)  # validate first
+    for row in parameter_table(args.params):
+        print(f"{row['key']:45s} {str(row['value']):>28s} {row['unit']:10s} {row['label']:5s} {row['source']}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="exudyn-drive", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    sp = sub.add_parser("modes", help="eigenfrequencies and damped eigenvalues at an operating point")
+    _add_common(sp)
+    sp.add_argument("--json", action="store_true", help="print the full result as JSON")
+    sp.add_argument("--count", type=int, default=25, help="number of oscillatory modes in the table")
+    sp.set_defaults(func=cmd_modes)
+    sp = sub.add_parser("params", help="list the parameter set with units, labels and sources")
+    sp.add_argument("--params", type=Path, metavar="FILE")
+    sp.add_argument("--debug", action="store_true")
+    sp.set_defaults(func=cmd_params)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ParameterError, UserError, ValueError) as e:
+        if getattr(args, "debug", False):
+            raise
+        for line in str(e).splitlines():
+            print(f"exudyn-drive: error: {line}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

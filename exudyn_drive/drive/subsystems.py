@@ -1,0 +1,133 @@
+"""The five mutually isolated subsystems and their matrices (paper, sect. 2, eq. 1-4).
+
+Rotor RM: 15 Rayleigh beam elements on nodes 1-16 (our FE), packet bodies (mass and inertia on
+nodes 6-10, MODEL.md sect. 4), pinion on node 16, rings 17 and 18 as rigid bodies; K_RM also
+holds the packet inter-body springs and the copper bars (couplings with subsystem ``rotor``).
+Gearbox wheel G: I_G on phi_19. Stator S: rigid body at node 20 (eq. 2). Hollow shaft H and
+wheelset W: beams with rigid discs; the track mass m_R sits on v_28 and v_30.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..fe.beam import Material, Section
+from ..fe.rigid import Disc, rigid_mass_matrix
+from ..fe.shaft import Shaft
+from ..parameters.schema import DriveParameters
+from . import dofs
+
+
+@dataclass(frozen=True)
+class FlexibleBody:
+    """A shaft FE body: nodes (paper numbers), its matrices in its own frame, damping factor beta."""
+
+    name: str
+    nodes: tuple[int, ...]
+    shaft: Shaft
+    beta: float
+
+    @property
+    def matrices(self):
+        return self.shaft.matrices()
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """A rigid body with its 6 coordinates at its centre of gravity (node)."""
+
+    name: str
+    node: int
+    mass: float
+    inertia: tuple[float, float, float]  # principal, about the node frame's axes
+
+    @property
+    def mass_matrix(self) -> np.ndarray:
+        return rigid_mass_matrix(self.mass, np.diag(self.inertia))
+
+
+@dataclass(frozen=True)
+class CoordinateMass:
+    """A mass (or inertia) on one coordinate: I_G on phi_19, the track mass m_R on v_28."""
+
+    name: str
+    coordinate: str
+    mass: float
+
+
+def _steel(p: DriveParameters) -> Material:
+    return Material(E=p.steel.E, G=p.steel.G, density=p.steel.density)
+
+
+def rotor_shaft(p: DriveParameters) -> FlexibleBody:
+    r, mat = p.rotor, _steel(p)
+    x = r.node_x
+    sections = [Section(length=x[e + 1] - x[e], outer_diameter=r.element_outer_diameter[e], material=mat,
+                        inner_diameter=r.element_inner_diameter[e]) for e in range(15)]
+    discs = [Disc(node - 1, r.packet_body_mass, r.packet_body_polar_inertia, r.packet_body_transverse_inertia)
+             for node in dofs.PACKET_NODES]
+    discs.append(Disc(15, r.pinion_mass, r.pinion_polar_inertia, r.pinion_transverse_inertia))
+    return FlexibleBody("rotor", dofs.ROTOR_SHAFT_NODES, Shaft(tuple(x), tuple(sections), tuple(discs)), r.beta_RM)
+
+
+def hollow_shaft(p: DriveParameters) -> FlexibleBody:
+    h, mat = p.hollow_shaft, _steel(p)
+    x = h.node_x
+    sections = [Section(length=x[e + 1] - x[e], outer_diameter=h.outer_diameter, material=mat,
+                        inner_diameter=h.inner_diameter) for e in range(4)]
+    discs = (Disc(0, h.disc_21_mass, h.disc_21_polar_inertia, h.disc_21_transverse_inertia),
+             Disc(4, h.disc_25_mass, h.disc_25_polar_inertia, h.disc_25_transverse_inertia))
+    return FlexibleBody("hollow_shaft", dofs.HOLLOW_NODES, Shaft(tuple(x), tuple(sections), discs), h.beta_H)
+
+
+def wheelset(p: DriveParameters) -> FlexibleBody:
+    w, mat = p.wheelset, _steel(p)
+    x = w.node_x
+    sections = [Section(length=x[e + 1] - x[e], outer_diameter=w.axle_diameter, material=mat) for e in range(6)]
+    discs = (Disc(1, w.journal_mass, 0.0, 0.0),
+             Disc(2, w.wheel_mass, w.wheel_polar_inertia, w.wheel_transverse_inertia),
+             Disc(4, w.wheel_mass, w.wheel_polar_inertia, w.wheel_transverse_inertia),
+             Disc(5, w.journal_mass, 0.0, 0.0))
+    return FlexibleBody("wheelset", dofs.WHEELSET_NODES, Shaft(tuple(x), tuple(sections), discs), w.beta_W)
+
+
+def flexible_bodies(p: DriveParameters) -> tuple[FlexibleBody, ...]:
+    return rotor_shaft(p), hollow_shaft(p), wheelset(p)
+
+
+def rigid_bodies(p: DriveParameters) -> tuple[RigidBody, ...]:
+    r, s = p.rotor, p.stator
+    ring = (r.ring_polar_inertia, r.ring_transverse_inertia, r.ring_transverse_inertia)
+    return (RigidBody("ring_17", 17, r.ring_mass, ring), RigidBody("ring_18", 18, r.ring_mass, ring),
+            RigidBody("stator", 20, s.m_S, (s.I_xx, s.I_yy, s.I_zz)))
+
+
+def coordinate_masses(p: DriveParameters) -> tuple[CoordinateMass, ...]:
+    return (CoordinateMass("gearbox_wheel", "phi_19", p.gearbox_wheel.I_G),
+            CoordinateMass("track_28", "v_28", p.track.m_R), CoordinateMass("track_30", "v_30", p.track.m_R))
+
+
+def place(body: FlexibleBody) -> tuple[np.ndarray, np.ndarray]:
+    """Global 187 x 187 mass and stiffness of a flexible body (its nodes' own frames)."""
+    mats = body.matrices
+    idx = np.concatenate([np.arange(dofs.node_start(n), dofs.node_start(n) + 6) for n in body.nodes])
+    M = np.zeros((dofs.N_DOF, dofs.N_DOF))
+    K = np.zeros_like(M)
+    M[np.ix_(idx, idx)] = mats.M
+    K[np.ix_(idx, idx)] = mats.K
+    return M, K
+
+
+def mass_matrix(p: DriveParameters) -> np.ndarray:
+    """Global M of eq. (4): diag[M_RM, I_G, M_S, M_H, M_W] (track masses in M_W)."""
+    M = np.zeros((dofs.N_DOF, dofs.N_DOF))
+    for body in flexible_bodies(p):
+        M += place(body)[0]
+    for rb in rigid_bodies(p):
+        s = dofs.node_start(rb.node)
+        M[s:s + 6, s:s + 6] += rb.mass_matrix
+    for cm in coordinate_masses(p):
+        i = dofs.index(cm.coordinate)
+        M[i, i] += cm.mass
+    return M

@@ -1,0 +1,54 @@
+"""Consistency checks across parameters: the layout of the gear pair and the shafts."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .schema import DriveParameters
+
+TOL_LENGTH = 1e-4  # m: layout numbers are given to 0.01 mm
+TOL_ANGLE = math.radians(0.05)
+
+
+def check_consistency(p: DriveParameters) -> list[str]:
+    """One line per inconsistency, each naming the keys and what was expected."""
+    err: list[str] = []
+    lay, g, rot = p.layout, p.gear, p.rotor
+    p19 = np.array(lay.point_19)
+    dy, dz = lay.rotor_axis_y - p19[1], lay.rotor_axis_z - p19[2]
+    centre_distance = math.hypot(dy, dz)
+    if abs(centre_distance - (g.r_P + g.r_G)) > TOL_LENGTH:
+        err.append(f"key 'layout.point_19' = {list(lay.point_19)}: centre distance to the rotor axis is "
+                   f"{centre_distance:.5f} m, expected r_P + r_G = {g.r_P + g.r_G:.5f} m")
+    gamma = math.atan2(dy, dz)
+    if abs(gamma - g.gamma) > TOL_ANGLE:
+        err.append(f"key 'gear.gamma' = {math.degrees(g.gamma):.3f} deg: the layout puts the centre line at "
+                   f"{math.degrees(gamma):.3f} deg from z (expected them equal)")
+    x16 = lay.rotor_x_origin - rot.node_x[-1]
+    if abs(x16 - p19[0]) > TOL_LENGTH:
+        err.append(f"key 'layout.point_19' x = {p19[0]} m: the pinion (rotor node 16) is at x_S = {x16:.4f} m, "
+                   f"expected the gear plane at the pinion")
+    if abs(p.hollow_shaft.node_x[0] - p19[0]) > TOL_LENGTH:
+        err.append(f"key 'hollow_shaft.node_x' first = {p.hollow_shaft.node_x[0]} m: expected node 21 in the "
+                   f"gear plane x = {p19[0]} m (disc clutch)")
+    for key, xs in (("rotor.node_x", rot.node_x), ("hollow_shaft.node_x", p.hollow_shaft.node_x),
+                    ("wheelset.node_x", p.wheelset.node_x)):
+        if any(b <= a for a, b in zip(xs, xs[1:])):
+            err.append(f"key {key!r} = {list(xs)}: expected strictly increasing node positions")
+    for key, d_in, d_out in [("rotor.element_inner_diameter", i, o)
+                             for i, o in zip(rot.element_inner_diameter, rot.element_outer_diameter)] + \
+            [("hollow_shaft.inner_diameter", p.hollow_shaft.inner_diameter, p.hollow_shaft.outer_diameter)]:
+        if d_in >= d_out:
+            err.append(f"key {key!r} = {d_in} m: expected less than the outer diameter {d_out} m")
+            break
+    for key, x in (("rotor.ring_17_x", rot.ring_17_x), ("rotor.ring_18_x", rot.ring_18_x)):
+        if not rot.node_x[0] <= x <= rot.node_x[-1]:
+            err.append(f"key {key!r} = {x} m: expected a position on the rotor shaft "
+                       f"[{rot.node_x[0]}, {rot.node_x[-1]}] m")
+    ws = p.wheelset.node_x
+    hs = p.hollow_shaft.node_x
+    if not ws[0] <= hs[-1] <= ws[-1]:
+        err.append(f"key 'hollow_shaft.node_x' last = {hs[-1]} m: expected the claw clutch (node 25) within the "
+                   f"axle [{ws[0]}, {ws[-1]}] m")
+    return err

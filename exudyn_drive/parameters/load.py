@@ -1,0 +1,234 @@
+"""Load a drive parameter file (TOML) into `DriveParameters`, checking every value.
+
+A file entry is ``key = { value = ..., unit = "...", label = "...", source = "..." }`` or a plain
+``key = value`` (then in the unit the default file uses for that key). A user file overrides
+only the keys it names; everything else comes from the default file. Unknown keys, wrong
+units, wrong types and out-of-range values are collected and raised together as one
+`ParameterError`, one line per problem, each naming the key, the value and what was expected.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import math
+import tomllib
+import typing
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .schema import DriveParameters
+from .units import to_si
+
+DEFAULT_FILE = "default_drive.toml"
+PAPER_LIKE_FILE = "paper_like_drive.toml"
+
+
+class ParameterError(ValueError):
+    """One or more invalid parameters; ``lines`` holds one message per problem."""
+
+    def __init__(self, lines: list[str]):
+        self.lines = lines
+        super().__init__("\n".join(lines))
+
+
+def data_file(name: str) -> Path:
+    """Path of a data file shipped inside the package (``default_drive.toml``, ...)."""
+    return Path(str(resources.files("exudyn_drive.parameters") / "data" / name))
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ParameterError([f"parameter file {str(path)!r}: not found"]) from None
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError([f"parameter file {str(path)!r}: not valid TOML ({e})"]) from None
+
+
+def _is_entry(node: Any) -> bool:
+    return isinstance(node, dict) and "value" in node
+
+
+def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
+    """Override ``base`` with ``override``; keys unknown to ``base`` are errors."""
+    out = copy.deepcopy(base)
+    for key, new in override.items():
+        name = f"{prefix}{key}"
+        if key not in base:
+            near = difflib.get_close_matches(key, list(base), n=1)
+            hint = f"; did you mean '{prefix}{near[0]}'?" if near else ""
+            errors.append(f"key {name!r}: unknown parameter{hint}")
+            continue
+        old = base[key]
+        if _is_entry(old):
+            if isinstance(new, dict):
+                unknown = set(new) - {"value", "unit", "label", "source"}
+                if unknown or "value" not in new:
+                    errors.append(f"key {name!r}: expected a number or a table with 'value' and "
+                                  f"optional 'unit', 'label', 'source' (got keys {sorted(new)})")
+                    continue
+                entry = {**old, **new}
+                if "unit" not in new:
+                    entry["unit"] = old["unit"]
+                entry.setdefault("label", "user")
+                out[key] = entry
+            else:
+                out[key] = {**old, "value": new, "label": "user", "source": "user file"}
+        elif isinstance(old, dict):
+            if not isinstance(new, dict):
+                errors.append(f"key {name!r}: expected a table of parameters, got {new!r}")
+                continue
+            out[key] = _merge(old, new, f"{name}.", errors)
+        else:
+            out[key] = new
+    return out
+
+
+def _finite_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _fmt(value: Any) -> str:
+    """A value as the user would write it: floats in %g form."""
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    return repr(value)
+
+
+def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
+    """Check one entry against its field metadata; return the SI value or None."""
+    value, unit = entry["value"], entry.get("unit", "")
+    check, si_unit = meta["check"], meta["unit"]
+    if check == "string":
+        if not isinstance(value, str):
+            errors.append(f"key {name!r} = {_fmt(value)}: expected a string")
+            return None
+        return value
+    if check in ("choice", "choice_or_number"):
+        if isinstance(value, str):
+            if value not in meta["choices"]:
+                near = difflib.get_close_matches(value, meta["choices"], n=1)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
+                errors.append(f"key {name!r} = {_fmt(value)}: expected one of {list(meta['choices'])}{hint}")
+                return None
+            return value
+        if check == "choice_or_number" and _finite_number(value):
+            si_unit = meta["number_unit"]
+            unit = unit or si_unit
+            check = "any"
+        else:
+            errors.append(f"key {name!r} = {_fmt(value)}: expected one of {list(meta['choices'])}")
+            return None
+    try:
+        factor = to_si(1.0, unit, si_unit)
+    except ValueError as e:
+        errors.append(f"key {name!r} = {_fmt(value)} {unit}: {e}")
+        return None
+    if check.startswith("list") or check.startswith("vec3"):
+        n = 3 if check.startswith("vec3") else meta.get("length")
+        if not isinstance(value, list) or not all(_finite_number(x) for x in value):
+            errors.append(f"key {name!r} = {_fmt(value)}: expected a list of finite numbers in {si_unit}")
+            return None
+        if n is not None and len(value) != n:
+            errors.append(f"key {name!r}: expected {n} numbers, got {len(value)}")
+            return None
+        if check.endswith("_positive") and not all(x > 0 for x in value):
+            errors.append(f"key {name!r} = {_fmt(value)}: expected every entry > 0 {si_unit}")
+            return None
+        if check.endswith("_nonnegative") and not all(x >= 0 for x in value):
+            errors.append(f"key {name!r} = {_fmt(value)}: expected every entry >= 0 {si_unit}")
+            return None
+        return tuple(float(x) * factor for x in value)
+    if not _finite_number(value):
+        errors.append(f"key {name!r} = {_fmt(value)}: expected a finite number in {unit or si_unit}")
+        return None
+    x = float(value) * factor
+    bad = {
+        "positive": (x <= 0, "> 0"),
+        "nonnegative": (x < 0, ">= 0"),
+        "fraction": (not 0 <= x <= 1, "between 0 and 1"),
+        "angle": (abs(x) >= math.pi / 2, "an angle between -90 and 90 deg"),
+        "creepage": (not 0 < x < 0.5, "a creepage between 0 and 0.5 (exclusive)"),
+        "any": (False, ""),
+    }[check]
+    if bad[0]:
+        errors.append(f"key {name!r} = {_fmt(value)} {unit}: expected {bad[1]}")
+        return None
+    return x
+
+
+def _build(cls: type, raw: dict, prefix: str, errors: list[str]) -> Any:
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        name = f"{prefix}{f.name}"
+        if f.name not in raw:
+            errors.append(f"key {name!r}: missing")
+            continue
+        node = raw[f.name]
+        sub = hints[f.name]
+        if dataclasses.is_dataclass(sub):
+            if not isinstance(node, dict) or _is_entry(node):
+                errors.append(f"key {name!r}: expected a table [{name}]")
+                continue
+            kwargs[f.name] = _build(sub, node, f"{name}.", errors)
+        elif f.metadata.get("check") == "string" and isinstance(node, str):
+            kwargs[f.name] = node
+        elif not _is_entry(node):
+            errors.append(f"key {name!r}: expected {{ value = ..., unit = ... }}, got {node!r}")
+        else:
+            kwargs[f.name] = _convert(name, node, f.metadata, errors)
+    for key in set(raw) - {f.name for f in dataclasses.fields(cls)}:
+        errors.append(f"key {prefix}{key!r}: unknown parameter")
+    if any(v is None for v in kwargs.values()) or len(kwargs) != len(dataclasses.fields(cls)):
+        return None
+    return cls(**kwargs)
+
+
+def load_parameters(path: str | Path | None = None, overrides: dict | None = None) -> DriveParameters:
+    """Load the default data set, overridden by the file ``path`` and the dict ``overrides``.
+
+    ``overrides`` has the same nested form as a file, e.g. ``{"gear": {"k_G": 2e9}}``.
+    Raises `ParameterError` listing every problem, one line each.
+    """
+    from .checks import check_consistency  # local import: checks needs the schema only
+
+    errors: list[str] = []
+    raw = _read_toml(data_file(DEFAULT_FILE))
+    if path is not None:
+        raw = _merge(raw, _read_toml(Path(path)), "", errors)
+    if overrides:
+        raw = _merge(raw, overrides, "", errors)
+    params = _build(DriveParameters, raw, "", errors)
+    if errors:
+        raise ParameterError(errors)
+    errors = check_consistency(params)
+    if errors:
+        raise ParameterError(errors)
+    return params
+
+
+def parameter_table(path: str | Path | None = None) -> list[dict]:
+    """Every entry of the (merged) data set as rows: key, value, unit, label, source."""
+    errors: list[str] = []
+    raw = _read_toml(data_file(DEFAULT_FILE))
+    if path is not None:
+        raw = _merge(raw, _read_toml(Path(path)), "", errors)
+    if errors:
+        raise ParameterError(errors)
+    rows: list[dict] = []
+
+    def walk(node: dict, prefix: str) -> None:
+        for key, sub in node.items():
+            if _is_entry(sub):
+                rows.append({"key": prefix + key, **{k: sub.get(k, "") for k in ("value", "unit", "label", "source")}})
+            elif isinstance(sub, dict):
+                walk(sub, f"{prefix}{key}.")
+
+    walk(raw, "")
+    return rows
