@@ -1,0 +1,34 @@
+"""The command line: JSON output and one-line errors with exit status 2."""
+import json
+import subprocess
+import sys
+
+from exudyn_drive.cli import main
+
+
+def test_modes_json_reports_187_dof_and_one_rigid_mode(capsys):
+    assert main(["modes", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["n_dof"] == 187 and rep["rigid_body_modes"] == 1
+    assert rep["lowest_oscillatory"]["im_hz"] > 0
+
+
+def test_modes_table_runs_at_another_operating_point(capsys):
+    assert main(["modes", "--s0", "0.01", "--speed-kmh", "120", "--count", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "v = 120 km/h" in out and "lowest oscillatory eigenvalue" in out
+
+
+def test_bad_parameter_file_gives_one_line_per_problem_and_exit_2(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[gear]\nk_G = -1\n")
+    r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "modes", "--params", str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip() == "exudyn-drive: error: key 'gear.k_G' = -1 N/m: expected > 0"
+    assert "Traceback" not in r.stderr
+
+
+def test_bad_option_is_named(capsys):
+    assert main(["modes", "--speed-kmh", "-5"]) == 2
+    assert "--speed-kmh" in capsys.readouterr().err

@@ -1,0 +1,79 @@
+"""The assembled drive: Tab. 1, eq. (4), (27), (37); the rigid-body mode and the static state."""
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+from exudyn_drive.drive import dofs
+
+
+def test_coordinates_follow_table_1():
+    names = dofs.coordinate_names()
+    assert len(names) == 187 == len(set(names))
+    assert dofs.block_sizes() == {"rotor": 108, "gearbox_wheel": 1, "stator": 6, "hollow_shaft": 30, "wheelset": 42}
+    # Tab. 1 sequence (1-based): 109 phi_19, 110-115 stator, 116-145 H, 146-187 W
+    assert names[108] == "phi_19" and names[109] == "u_20" and names[114] == "psi_20"
+    assert names[115] == "u_21" and names[145] == "u_26" and names[186] == "psi_32"
+    assert names[0] == "u_1" and names[107] == "psi_18"
+    assert dofs.index("v_28") == 145 + 2 * 6 + 1
+
+
+def test_mass_matrix_is_block_diagonal_eq_4_and_positive_definite(model):
+    M = model.M
+    np.testing.assert_array_equal(M, M.T)
+    assert np.linalg.eigvalsh(M).min() > 0
+    for a in dofs.BLOCKS:
+        for b in dofs.BLOCKS:
+            if a is not b:
+                assert not M[a.start:a.start + a.size, b.start:b.start + b.size].any()
+    # total masses: stator 3000 kg, rotor = shaft steel + 5 x 100 packet + 2 x 25 rings + 25 pinion
+    assert M[dofs.index("u_20"), dofs.index("u_20")] == 3000.0
+
+
+def test_rotor_mass_is_shaft_steel_plus_packet_rings_and_pinion(model, params):
+    r = params.rotor
+    lengths = np.diff(r.node_x)
+    steel = params.steel.density * np.pi / 4 * np.sum(lengths * np.array(r.element_outer_diameter) ** 2)
+    expect = steel + 5 * r.packet_body_mass + 2 * r.ring_mass + r.pinion_mass
+    iu = [dofs.index(f"v_{n}") for n in range(1, 19)]
+    ones = np.ones(len(iu))
+    assert ones @ model.M[np.ix_(iu, iu)] @ ones == pytest.approx(expect, rel=1e-12)
+
+
+def test_stiffness_of_eq_27_is_symmetric_psd(model):
+    K = model.K
+    np.testing.assert_allclose(K, K.T, atol=1e-7 * np.abs(K).max())
+    w = sl.eigh(K, model.M, eigvals_only=True)
+    assert w.min() > -1e-6
+
+
+def test_eq_37_has_exactly_one_rigid_mode_turning_rotor_and_wheelset_in_the_gear_ratio(model, params):
+    w2, V = sl.eigh(model.K, model.M)
+    f = np.sqrt(np.abs(w2)) / (2 * np.pi)
+    assert np.sum(f < 1e-3) == 1 and f[1] > 1.0
+    v = V[:, 0]
+    ratio = v[dofs.index("phi_8")] / v[dofs.index("phi_29")]
+    assert ratio == pytest.approx(params.gear.r_G / params.gear.r_P, rel=1e-6)  # 0.405 / 0.115
+    # every rotor node turns alike, every axle node alike; no translation
+    rot = [v[dofs.index(f"phi_{n}")] for n in range(1, 19)]
+    np.testing.assert_allclose(rot, rot[0], rtol=1e-6)
+    trans = [v[dofs.index(f"{c}_{n}")] for n in (1, 8, 16, 20, 23, 28) for c in "uvw"]
+    assert np.abs(trans).max() < 1e-6 * abs(rot[0])
+    assert abs(v @ model.M @ model.rigid_mode) == pytest.approx(1.0, rel=1e-6)
+
+
+def test_static_loads_are_balanced_on_the_rigid_mode_and_the_static_state_solves_K_q_f(model):
+    f = model.f_static
+    assert abs(model.rigid_mode @ f) < 1e-9 * np.abs(f).max()
+    q = model.static_state
+    np.testing.assert_allclose(model.K @ q, f, atol=1e-6 * np.abs(f).max())
+    assert abs(model.rigid_mode @ model.M @ q) < 1e-12
+
+
+def test_damping_of_eq_27_contains_the_creep_blocks(model):
+    B = model.B
+    for c in model.contacts:
+        s = dofs.node_start(c.node)
+        np.testing.assert_allclose(model.B_ad[s:s + 6, s:s + 6], c.B_bar)
+    sym = B - model.B_ad
+    np.testing.assert_allclose(sym, sym.T, atol=1e-9 * np.abs(sym).max())
+    assert np.linalg.eigvalsh(sym).min() > -1e-9 * np.abs(sym).max()

@@ -1,0 +1,58 @@
+"""Modal analysis: undamped (37), damped (27), labels; checked against an independent state-space solve."""
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+from exudyn_drive.analysis.modes import damped_modes, label, lowest_oscillatory, modes_report, undamped_modes
+from exudyn_drive.drive import dofs
+
+
+def test_undamped_modes_are_m_orthonormal_with_one_rigid_mode(model):
+    und = undamped_modes(model)
+    assert und.n_rigid == 1 and len(und.frequencies_hz) == 187
+    V = und.shapes
+    np.testing.assert_allclose(V.T @ model.M @ V, np.eye(187), atol=1e-8)
+    assert und.labels[0].startswith("rigid")
+
+
+def test_damped_eigenvalues_agree_with_a_generalized_eigensolve(model):
+    # independent route: the pencil (A, E) of the first-order form, without inverting M
+    n = 187
+    Z, I = np.zeros((n, n)), np.eye(n)
+    lam = sl.eig(np.block([[Z, I], [-model.K, -model.B]]), np.block([[I, Z], [Z, model.M]]), right=False)
+    lam = lam[lam.imag > 1e-6]
+    ours = np.array([m.eigenvalue for m in damped_modes(model) if m.oscillatory])
+    for l in ours[:40]:
+        assert np.min(np.abs(lam - l)) < 1e-6 * abs(l)  # eigenvalues span 1 to 3e6 1/s
+
+
+def test_default_drive_is_stable_and_its_lowest_mode_is_rotor_torsion_with_stator(model):
+    low = lowest_oscillatory(damped_modes(model))
+    assert low.eigenvalue.real < 0
+    assert 3.0 < low.im_hz < 12.0  # the prototype of PARAMETERS.md: about 7.5 Hz, 12-30 % damping
+    assert 0.05 < low.zeta < 0.35
+    assert "torsion" in low.label
+
+
+def test_labels_name_the_dominant_subsystem_and_motion(model):
+    M = np.eye(187)
+    shape = np.zeros(187)
+    shape[dofs.index("phi_20")] = 1.0
+    assert label(M, shape) == "stator torsion"
+    shape = np.zeros(187)
+    for n in range(1, 17):
+        shape[dofs.index(f"v_{n}")] = np.sin(np.pi * n / 17)
+    assert label(M, shape) == "rotor bending y"
+    shape = np.zeros(187)
+    shape[dofs.index("phi_8")] = 1.0
+    shape[dofs.index("phi_29")] = 1.0
+    assert label(M, shape) == "drive-chain torsion"
+
+
+def test_modes_report_has_the_cli_keys(model):
+    rep = modes_report(model)
+    assert rep["n_dof"] == 187 and rep["rigid_body_modes"] == 1
+    assert rep["blocks"] == {"rotor": 108, "gearbox_wheel": 1, "stator": 6, "hollow_shaft": 30, "wheelset": 42}
+    assert set(rep["lowest_oscillatory"]) >= {"re_hz", "im_hz", "label"}
+    assert all(set(d) == {"re_hz", "im_hz", "zeta", "label"} for d in rep["damped"])
+    assert len(rep["undamped_hz"]) == 187
