@@ -23,7 +23,22 @@ def test_damped_eigenvalues_agree_with_a_generalized_eigensolve(model):
     lam = lam[lam.imag > 1e-6]
     ours = np.array([m.eigenvalue for m in damped_modes(model) if m.oscillatory])
     for l in ours[:40]:
-        assert np.min(np.abs(lam - l)) < 1e-6 * abs(l)  # eigenvalues span 1 to 3e6 1/s
+        # the pencil route is itself only good to about 1e-6 here: eigenvalues span 1 to 3e6 1/s
+        assert np.min(np.abs(lam - l)) < 3e-6 * abs(l)
+
+
+def test_damped_eigenpairs_have_a_tiny_backward_error(model):
+    """Residual of the quadratic eigenproblem, independent of how it was solved."""
+    from exudyn_drive.analysis.modes import damped_shapes
+    M, B, K = model.M, model.B, model.K
+    nM, nB, nK = (np.linalg.norm(X, 2) for X in (M, B, K))
+    for lam, v in damped_shapes(M, B, K):
+        if abs(lam) < 1e-6:
+            continue
+        q = v / lam
+        r = (lam**2 * M + lam * B + K) @ q
+        eta = np.linalg.norm(r) / ((abs(lam) ** 2 * nM + abs(lam) * nB + nK) * np.linalg.norm(q))
+        assert eta < 1e-12, lam
 
 
 def test_default_drive_is_stable_and_its_lowest_mode_is_rotor_torsion_with_stator(model):

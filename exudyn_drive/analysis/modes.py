@@ -120,28 +120,44 @@ def undamped_modes(model: DriveModel, M: np.ndarray | None = None, K: np.ndarray
 
 def damped_modes(model: DriveModel, M: np.ndarray | None = None, B: np.ndarray | None = None,
                  K: np.ndarray | None = None) -> list[DampedMode]:
-    """Eigenvalues of the first-order form of (27); one per conjugate pair (Im >= 0), by |Im|."""
+    """Eigenvalues of (27), one per conjugate pair (Im >= 0), real ones first, then by Im.
+
+    Solved in the undamped modal basis q = V x with the scaled state y = [Omega x, x'], so
+    that A = [[0, Omega], [-Omega, -V^T B V]] has a norm of the largest eigenfrequency rather
+    than of M^-1 K (1e12 here): the low eigenvalues come out with a relative error near 1e-13.
+    """
     M = model.M if M is None else M
     B = model.B if B is None else B
     K = model.K if K is None else K
-    n = M.shape[0]
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, B)]])
-    lam, X = sl.eig(A)
+    shapes = damped_shapes(M, B, K)
     modes = []
-    for k in np.argsort(np.abs(lam.imag) + 1e-12 * np.abs(lam.real)):
-        lk = complex(lam[k])
-        if lk.imag < -1e-9 * max(1.0, abs(lk)):
-            continue
-        shape = X[:n, k]
+    for lk, v in shapes:
         if abs(lk) < 2 * np.pi * RIGID_TOL_HZ:
             name = "rigid: rolling of the drive chain"
         elif lk.imag <= 1e-9 * max(1.0, abs(lk)):
-            name = "overdamped: " + label(M, shape)
+            name = "overdamped: " + label(M, v)
         else:
-            name = label(M, shape)
+            name = label(M, v)
         modes.append(DampedMode(lk, name))
     modes.sort(key=lambda m: (m.oscillatory, abs(m.eigenvalue.imag) if m.oscillatory else abs(m.eigenvalue)))
     return modes
+
+
+def damped_shapes(M: np.ndarray, B: np.ndarray, K: np.ndarray) -> list[tuple[complex, np.ndarray]]:
+    """(eigenvalue, velocity shape q') of M q'' + B q' + K q = 0, one per pair (Im >= 0)."""
+    w2, V = sl.eigh(K, M)
+    omega = np.sqrt(np.clip(w2, 0.0, None))
+    n = len(omega)
+    Bm = V.T @ B @ V
+    A = np.block([[np.zeros((n, n)), np.diag(omega)], [-np.diag(omega), -Bm]])
+    lam, X = sl.eig(A)
+    out = []
+    for k in range(2 * n):
+        lk = complex(lam[k])
+        if lk.imag < -1e-9 * max(1.0, abs(lk)):
+            continue
+        out.append((lk, V @ X[n:, k]))
+    return out
 
 
 def lowest_oscillatory(modes: list[DampedMode]) -> DampedMode:
