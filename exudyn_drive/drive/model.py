@@ -22,6 +22,17 @@ from .subsystems import (CoordinateMass, FlexibleBody, RigidBody, coordinate_mas
                          place, rigid_bodies)
 
 
+def static_state(M: np.ndarray, K: np.ndarray, f: np.ndarray, rigid_mode: np.ndarray) -> np.ndarray:
+    """K y = f on the complement of the rigid mode (psi^T M y = 0), MODEL.md sect. 5."""
+    n = M.shape[0]
+    Mpsi = M @ rigid_mode
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = K
+    A[:n, n] = Mpsi
+    A[n, :n] = Mpsi
+    return np.linalg.solve(A, np.concatenate([f, [0.0]]))[:n]
+
+
 @dataclass(frozen=True, eq=False)
 class DriveModel:
     """The wheelset drive linearized at (s0, v, N0), eq. (27)."""
@@ -171,14 +182,7 @@ class DriveModel:
     @cached_property
     def static_state(self) -> np.ndarray:
         """q_st: K q = f_static on the complement of the rigid mode (psi^T M q = 0)."""
-        n = dofs.N_DOF
-        Mpsi = self.M @ self.rigid_mode
-        A = np.zeros((n + 1, n + 1))
-        A[:n, :n] = self.K
-        A[:n, n] = Mpsi
-        A[n, :n] = Mpsi
-        rhs = np.concatenate([self.f_static, [0.0]])
-        return np.linalg.solve(A, rhs)[:n]
+        return static_state(self.M, self.K, self.f_static, self.rigid_mode)
 
     @property
     def delta_static(self) -> float:

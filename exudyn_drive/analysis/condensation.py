@@ -1,0 +1,38 @@
+"""Modal condensation, eq. (36)-(38), and the average relative error of eq. (39).
+
+The master modes are the m lowest undamped modes of eq. (37), M-orthonormal, the rigid-body
+mode (rolling of the drive chain) always included. The backlash term enters eq. (38) through
+the modal projection V^T c_G of the mesh vector.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sl
+
+from ..drive import dofs
+from ..drive.model import DriveModel
+
+
+def master_modes(model: DriveModel, m: int) -> np.ndarray:
+    """^mV of eq. (36): the m lowest modes of eq. (37), with V^T M V = E."""
+    if not 1 <= m <= dofs.N_DOF:
+        raise ValueError(f"modes m = {m}: expected 1 <= m <= {dofs.N_DOF}")
+    _, V = sl.eigh(model.K, model.M, subset_by_index=[0, m - 1])
+    return V
+
+
+def error_39(q: np.ndarray, q_m: np.ndarray, floor: float = 1e-3) -> dict[str, float]:
+    """Average relative error Delta_{m,J} of eq. (39) between the full q and condensed q_m (n x J).
+
+    ``paper``: eq. (39) as printed, 1/(nJ) sum |q_i(t_j) - q_i^m(t_j)| / |q_i(t_j)|, summed over
+    the samples where |q_i(t_j)| exceeds ``floor`` times the peak of |q_i| (the printed form
+    divides by zero at every zero crossing of an oscillating coordinate).
+    ``peak``: the same sum with |q_i(t_j)| replaced by max_j |q_i(t_j)|, defined everywhere.
+    """
+    diff = np.abs(q - q_m)
+    peak = np.abs(q).max(axis=1, keepdims=True)
+    rows = peak[:, 0] > 0
+    diff, qa, peak = diff[rows], np.abs(q[rows]), peak[rows]
+    use = qa > floor * peak
+    paper = float(np.sum(np.where(use, diff / np.where(use, qa, 1.0), 0.0)) / use.sum())
+    return {"paper": paper, "peak": float(np.mean(diff / peak))}

@@ -1,0 +1,1 @@
+"""The matrix reference engine: eq. (27)/(38) solved without Exudyn."""

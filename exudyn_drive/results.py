@@ -1,0 +1,174 @@
+"""The result of one run, whatever the engine: signals, summary, CSV, JSON and figures.
+
+Every file is written to a temporary name in the target folder and renamed into place, so a
+killed run never leaves a half-written file where a complete one is expected.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .analysis.signals import Signal, derived_signals, mesh_events
+from .drive.gear import BACK_FLANK, CONTACT
+from .drive.model import DriveModel
+from .reference.trajectory import MeshEvent
+
+PAPER_FIGURES = {
+    "fig09_gear_mesh_force": ("gear_mesh_force", "Fig. 9: force transmitted by the gear mesh"),
+    "fig10_silent_block_B_force": ("silent_block_B_force", "Fig. 10: dynamic force transmitted by silent block B"),
+    "fig11_ring_17_packet_torsion": ("ring_17_packet_torsion",
+                                     "Fig. 11: dynamic torsion of the ring 17 / packet coupling"),
+    "fig12_bearing_B2_radial_force": ("bearing_B2_radial_force", "Fig. 12: dynamic radial force of bearing B2"),
+}
+
+
+class OutputError(Exception):
+    """The output folder cannot be used; the message names it and says why."""
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    """Coordinates q, q' (187 x nt) of one simulated fault, with what produced them."""
+
+    model: DriveModel
+    engine: str
+    mesh: str
+    solver: str
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    events: tuple[MeshEvent, ...] | None = None
+    modes: int | None = None
+    wall_time_s: float = 0.0
+    complete: bool = True
+    message: str = ""
+    info: dict = field(default_factory=dict)
+
+    @cached_property
+    def signals(self) -> list[Signal]:
+        return derived_signals(self.model, self.t, self.q, self.qd, backlash=self.mesh == "backlash")
+
+    def signal(self, name: str) -> Signal:
+        for s in self.signals:
+            if s.name == name:
+                return s
+        raise KeyError(f"signal {name!r}: expected one of {[s.name for s in self.signals]}")
+
+    def event_summary(self) -> dict:
+        if self.events is not None:
+            ev = self.events
+            first = next((e.time for e in ev if e.before == CONTACT), None)
+            return {"first_mesh_opening_s": first,
+                    "mesh_contact_losses": sum(e.before == CONTACT for e in ev),
+                    "back_flank_contacts": sum(e.after == BACK_FLANK for e in ev),
+                    "events_located": "exactly (root of delta inside the step)"}
+        out = mesh_events(self.t, self.signal("mesh_regime").values)
+        out["events_located"] = "at the output samples"
+        return out
+
+    def summary(self) -> dict:
+        m = self.model
+        peaks = {}
+        for s in self.signals:
+            if s.name == "mesh_regime":
+                continue
+            v = s.values
+            imax, imin = int(np.argmax(v)), int(np.argmin(v))
+            peaks[s.header] = {"max": float(v[imax]), "min": float(v[imin]),
+                               "t_max": float(self.t[imax]), "t_min": float(self.t[imin])}
+        return {
+            "operating_point": {"s0": m.s0, "speed_kmh": m.speed * 3.6, "N0": m.params.operating_point.N0},
+            "parameters": m.params.meta.name,
+            "engine": self.engine, "solver": self.solver, "mesh": self.mesh, "modes": self.modes,
+            "t_end_s": float(self.t[-1]), "samples": int(self.t.size),
+            "complete": self.complete, "message": self.message,
+            **self.event_summary(),
+            "static_mesh_deformation_m": m.delta_static,
+            "steady_motor_torque_Nm": m.torque.M_steady,
+            "peaks": peaks,
+            "wall_time_s": self.wall_time_s,
+            "info": {k: v for k, v in self.info.items() if isinstance(v, (int, float, str, bool, list, dict))},
+        }
+
+    def to_pandas(self):
+        """The signals as a pandas DataFrame (pandas is optional), columns 'name [unit]'."""
+        import pandas as pd
+
+        return pd.DataFrame({"time [s]": self.t, **{s.header: s.values for s in self.signals}})
+
+    # ---- writing ----
+    def write(self, out_dir: str | Path, overwrite: bool = False, figures: bool = True) -> list[Path]:
+        """Write sensors.csv, summary.json and figures/*.png into out_dir; returns the paths."""
+        out = prepare_output_dir(out_dir, overwrite)
+        written = [self.write_csv(out / "sensors.csv"), _write_atomic(out / "summary.json",
+                                                                      json.dumps(self.summary(), indent=2))]
+        if figures:
+            written += self.plot(out / "figures")
+        return written
+
+    def write_csv(self, path: Path) -> Path:
+        header = ",".join(["time [s]"] + [s.header for s in self.signals])
+        data = np.column_stack([self.t] + [s.values for s in self.signals])
+        import io
+
+        buf = io.StringIO()
+        np.savetxt(buf, data, delimiter=",", header=header, comments="", fmt="%.10g")
+        return _write_atomic(path, buf.getvalue())
+
+    def plot(self, fig_dir: Path, compare: "RunResult | None" = None) -> list[Path]:
+        """The Fig. 9-12 quantities (and the motor torque, creepage, mesh deformation) as PNG."""
+        from . import plots
+
+        return plots.paper_figures(self, Path(fig_dir), compare)
+
+
+def prepare_output_dir(out_dir: str | Path, overwrite: bool) -> Path:
+    """Create out_dir, or accept an existing one with --overwrite; fail with a clear message."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output folder {str(out)!r}: exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise OutputError(f"output folder {str(out)!r}: exists and is not empty; pass --overwrite to replace "
+                          "its files")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-", delete=True)
+        probe.close()
+    except OSError as e:
+        raise OutputError(f"output folder {str(out)!r}: not writable ({e.strerror or e})") from None
+    return out
+
+
+def _write_atomic(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def save_figure_atomic(fig, path: Path) -> Path:
+    """Save a matplotlib figure through a temporary file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
