@@ -1,4 +1,4 @@
-"""Command line: ``exudyn-drive modes | params``.
+"""Command line: ``exudyn-drive run | modes | condensation | params``.
 
 A user error (bad parameter file, bad option) prints one line per problem and exits with
 status 2; ``--debug`` shows the traceback instead.
@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from .parameters import ParameterError, load_parameters, parameter_table
+from .results import OutputError
 
 
 class UserError(Exception):
@@ -63,6 +64,49 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from .reference.run import run_matrix
+    from .results import prepare_output_dir
+
+    if args.engine != "matrix":
+        raise UserError(f"option --engine = {args.engine!r}: the Exudyn engine is not built yet; use --engine matrix")
+    if not args.t_end > 0:
+        raise UserError(f"option --t-end = {args.t_end}: expected a positive duration in s")
+    if args.modes is not None and not 1 <= args.modes <= 187:
+        raise UserError(f"option --modes = {args.modes}: expected 1 <= M <= 187")
+    out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after
+    model = _model(args)
+    print(f"running the short circuit: engine {args.engine}, solver {args.solver}, {args.mesh} mesh, "
+          f"{'full 187 DOF' if args.modes is None else f'{args.modes} modes'}, t_end = {args.t_end} s ...",
+          flush=True)
+    result = run_matrix(model, mesh=args.mesh, solver=args.solver, modes=args.modes, t_end=args.t_end,
+                        h=1.0 / args.rate)
+    paths = result.write(out, overwrite=True, figures=not args.no_figures)
+    ev = result.event_summary()
+    first = ev["first_mesh_opening_s"]
+    print(f"done in {result.wall_time_s:.2f} s: first mesh opening "
+          f"{'none' if first is None else f'{first:.6f} s'}, {ev['mesh_contact_losses']} contact losses, "
+          f"{ev['back_flank_contacts']} back-flank contacts")
+    if not result.complete:
+        print(f"warning: the run is incomplete: {result.message}", file=sys.stderr)
+    print(f"wrote {len(paths)} files to {out}/: " + ", ".join(str(p.relative_to(out)) for p in paths))
+    return 0 if result.complete else 1
+
+
+def cmd_condensation(args: argparse.Namespace) -> int:
+    from .analysis.study import condensation_study
+
+    out = Path(args.out)
+    from .results import prepare_output_dir
+
+    prepare_output_dir(out, args.overwrite)
+    model = _model(args)
+    paths = condensation_study(model, out, modes=args.modes_list, horizons=args.horizons,
+                               accuracy=args.accuracy, progress=print)
+    print(f"wrote {len(paths)} files to {out}/: " + ", ".join(p.name for p in paths))
+    return 0
+
+
 def cmd_params(args: argparse.Namespace) -> int:
     load_parameters(args.params)  # validate first
     for row in parameter_table(args.params):
@@ -78,6 +122,27 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print the full result as JSON")
     sp.add_argument("--count", type=int, default=25, help="number of oscillatory modes in the table")
     sp.set_defaults(func=cmd_modes)
+    sp = sub.add_parser("run", help="simulate the short circuit; write sensors.csv, summary.json, figures")
+    _add_common(sp)
+    sp.add_argument("--engine", choices=("matrix", "exudyn"), default="matrix")
+    sp.add_argument("--mesh", choices=("backlash", "linear"), default="backlash")
+    sp.add_argument("--solver", choices=("exact", "implicit"), default="exact")
+    sp.add_argument("--modes", type=int, metavar="M", help="condensed model with M master modes (eq. 36-38)")
+    sp.add_argument("--t-end", type=float, default=0.2, help="simulated time after the fault [s]")
+    sp.add_argument("--rate", type=float, default=1e4, help="output rate [1/s] (default 10 kHz)")
+    sp.add_argument("--out", type=Path, default=Path("out/run"), help="output folder (default out/run)")
+    sp.add_argument("--overwrite", action="store_true", help="replace the files of an existing output folder")
+    sp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    sp.set_defaults(func=cmd_run)
+    sp = sub.add_parser("condensation", help="the Fig. 8 study: error (39) against the number of modes")
+    _add_common(sp)
+    sp.add_argument("--modes-list", type=int, nargs="+", default=None, metavar="M",
+                    help="numbers of master modes (default 20, 30, ..., 180, 187)")
+    sp.add_argument("--horizons", type=float, nargs="+", default=[0.05, 0.1, 0.2], metavar="T")
+    sp.add_argument("--accuracy", type=float, default=0.01, help="error (39) an analyst accepts (default 1 %%)")
+    sp.add_argument("--out", type=Path, default=Path("out/condensation"))
+    sp.add_argument("--overwrite", action="store_true")
+    sp.set_defaults(func=cmd_condensation)
     sp = sub.add_parser("params", help="list the parameter set with units, labels and sources")
     sp.add_argument("--params", type=Path, metavar="FILE")
     sp.add_argument("--debug", action="store_true")
@@ -89,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ParameterError, UserError, ValueError) as e:
+    except (ParameterError, UserError, OutputError, ValueError) as e:
         if getattr(args, "debug", False):
             raise
         for line in str(e).splitlines():
