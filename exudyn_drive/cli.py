@@ -154,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except BrokenPipeError:  # output piped into head & co.
+        return 0
     except (ParameterError, UserError, OutputError, ValueError) as e:
         if getattr(args, "debug", False):
             raise
