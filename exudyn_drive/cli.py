@@ -30,12 +30,20 @@ def _model(args: argparse.Namespace):
     from .drive import DriveModel
 
     params = load_parameters(args.params)
-    if args.speed_kmh is not None and not args.speed_kmh > 0:
-        raise UserError(f"option --speed-kmh = {args.speed_kmh}: expected a positive speed in km/h")
-    if args.s0 is not None and not 0 < args.s0 < 0.5:
-        raise UserError(f"option --s0 = {args.s0}: expected a creepage between 0 and 0.5 (exclusive)")
+    ad = params.adhesion
+    if args.s0 is not None and not 0 < args.s0 <= ad.creepage_max:
+        raise UserError(f"option --s0 = {args.s0:g}: outside the adhesion characteristic, expected "
+                        f"0 < s0 <= {ad.creepage_max:g}")
+    if args.speed_kmh is not None and not ad.speed_min * 3.6 <= args.speed_kmh <= ad.speed_max * 3.6:
+        raise UserError(f"option --speed-kmh = {args.speed_kmh:g}: outside the adhesion characteristic, expected "
+                        f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h")
     speed = None if args.speed_kmh is None else args.speed_kmh / 3.6
-    return DriveModel.build(params, s0=args.s0, speed=speed)
+    model = DriveModel.build(params, s0=args.s0, speed=speed)
+    if model.on_falling_branch:
+        print(f"warning: s0 = {model.s0:g} lies on the falling branch of the adhesion characteristic at "
+              f"{model.speed * 3.6:g} km/h (mu' < 0): the creep damping is negative and the drive may be unstable; "
+              "this is physics, not an error", file=sys.stderr)
+    return model
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
@@ -70,8 +78,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.engine != "matrix":
         raise UserError(f"option --engine = {args.engine!r}: the Exudyn engine is not built yet; use --engine matrix")
-    if not args.t_end > 0:
-        raise UserError(f"option --t-end = {args.t_end}: expected a positive duration in s")
+    if not (args.t_end > 0 and args.t_end < 1e3):
+        raise UserError(f"option --t-end = {args.t_end:g}: expected a positive duration in s (below 1000 s)")
+    if not args.rate > 0 or args.rate * args.t_end > 5e7:
+        raise UserError(f"option --rate = {args.rate:g}: expected a positive output rate in 1/s with at most 5e7 "
+                        f"samples in all (t_end x rate = {args.rate * args.t_end:g})")
     if args.modes is not None and not 1 <= args.modes <= 187:
         raise UserError(f"option --modes = {args.modes}: expected 1 <= M <= 187")
     out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after

@@ -29,6 +29,9 @@ PAPER_FIGURES = {
 }
 
 
+TMP_PREFIX = ".tmp-"  # temporary files of an unfinished write; a later run in the folder removes them
+
+
 class OutputError(Exception):
     """The output folder cannot be used; the message names it and says why."""
 
@@ -91,11 +94,20 @@ class RunResult:
             "complete": self.complete, "message": self.message,
             **self.event_summary(),
             "static_mesh_deformation_m": m.delta_static,
+            "on_falling_branch": m.on_falling_branch,
+            "diagnostics": self.diagnostics(),
             "steady_motor_torque_Nm": m.torque.M_steady,
             "peaks": peaks,
             "wall_time_s": self.wall_time_s,
-            "info": {k: v for k, v in self.info.items() if isinstance(v, (int, float, str, bool, list, dict))},
         }
+
+    def diagnostics(self) -> dict:
+        """Energy-balance residual (analysis/energy.py) and the solver's statistics."""
+        from .analysis.energy import energy_balance
+
+        stats = {k: v for k, v in self.info.items() if isinstance(v, (int, float, str, bool))}
+        return {**energy_balance(self.model, self.t, self.q, self.qd, self.mesh == "backlash"),
+                "energy_balance_quadrature": "Simpson on the output grid", "solver_statistics": stats}
 
     def to_pandas(self):
         """The signals as a pandas DataFrame (pandas is optional), columns 'name [unit]'."""
@@ -139,7 +151,9 @@ def prepare_output_dir(out_dir: str | Path, overwrite: bool) -> Path:
                           "its files")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-", delete=True)
+        for stale in out.rglob(f"{TMP_PREFIX}*"):  # left by a killed run
+            stale.unlink()
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=f"{TMP_PREFIX}write-test-", delete=True)
         probe.close()
     except OSError as e:
         raise OutputError(f"output folder {str(out)!r}: not writable ({e.strerror or e})") from None
@@ -150,7 +164,7 @@ def prepare_output_dir(out_dir: str | Path, overwrite: bool) -> Path:
 def atomic_path(path: Path):
     """Yield a temporary path beside ``path``; rename it into place when the block succeeds."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix or ".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{TMP_PREFIX}{path.stem}.", suffix=path.suffix or ".tmp")
     os.close(fd)
     try:
         yield Path(tmp)

@@ -57,10 +57,13 @@ class DriveModel:
         op = params.operating_point
         s0 = op.s0 if s0 is None else float(s0)
         speed = op.speed if speed is None else float(speed)
-        if not 0.0 < s0 < 0.5:
-            raise ValueError(f"s0 = {s0}: expected a creepage between 0 and 0.5 (exclusive)")
-        if not (np.isfinite(speed) and speed > 0.0):
-            raise ValueError(f"speed = {speed} m/s: expected a positive speed")
+        ad = params.adhesion
+        if not (np.isfinite(s0) and 0.0 < s0 <= ad.creepage_max):
+            raise ValueError(f"s0 = {s0}: outside the adhesion characteristic, expected 0 < s0 <= "
+                             f"{ad.creepage_max:g} (adhesion.creepage_max)")
+        if not (np.isfinite(speed) and ad.speed_min <= speed <= ad.speed_max):
+            raise ValueError(f"speed = {speed * 3.6:g} km/h: outside the adhesion characteristic, expected "
+                             f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h (adhesion.speed_min, speed_max)")
         if s0 != op.s0 or speed != op.speed:
             params = replace(params, operating_point=replace(op, s0=s0, speed=speed))
         geom = DriveGeometry.from_parameters(params)
@@ -183,6 +186,11 @@ class DriveModel:
     def static_state(self) -> np.ndarray:
         """q_st: K q = f_static on the complement of the rigid mode (psi^T M q = 0)."""
         return static_state(self.M, self.K, self.f_static, self.rigid_mode)
+
+    @property
+    def on_falling_branch(self) -> bool:
+        """True where mu'(s0) < 0: negative creep damping b11 (allowed; the drive may be unstable)."""
+        return self.contacts[0].b11 < 0
 
     @property
     def delta_static(self) -> float:

@@ -51,4 +51,14 @@ def check_consistency(p: DriveParameters) -> list[str]:
     if not ws[0] <= hs[-1] <= ws[-1]:
         err.append(f"key 'hollow_shaft.node_x' last = {hs[-1]} m: expected the claw clutch (node 25) within the "
                    f"axle [{ws[0]}, {ws[-1]}] m")
+    ad, op = p.adhesion, p.operating_point
+    if ad.speed_min >= ad.speed_max:
+        err.append(f"key 'adhesion.speed_min' = {ad.speed_min * 3.6:g} km/h: expected below adhesion.speed_max = "
+                   f"{ad.speed_max * 3.6:g} km/h")
+    elif not ad.speed_min <= op.speed <= ad.speed_max:
+        err.append(f"key 'operating_point.speed' = {op.speed * 3.6:g} km/h: outside the adhesion characteristic, "
+                   f"expected {ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h")
+    if op.s0 > ad.creepage_max:
+        err.append(f"key 'operating_point.s0' = {op.s0:g}: outside the adhesion characteristic, expected at most "
+                   f"adhesion.creepage_max = {ad.creepage_max:g}")
     return err

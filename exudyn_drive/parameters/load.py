@@ -177,8 +177,11 @@ def _build(cls: type, raw: dict, prefix: str, errors: list[str]) -> Any:
                 errors.append(f"key {name!r}: expected a table [{name}]")
                 continue
             kwargs[f.name] = _build(sub, node, f"{name}.", errors)
-        elif f.metadata.get("check") == "string" and isinstance(node, str):
-            kwargs[f.name] = node
+        elif f.metadata.get("check") == "string" and not _is_entry(node):
+            if isinstance(node, str):
+                kwargs[f.name] = node
+            else:
+                errors.append(f"key {name!r} = {_fmt(node)}: expected a string")
         elif not _is_entry(node):
             errors.append(f"key {name!r}: expected {{ value = ..., unit = ... }}, got {node!r}")
         else:

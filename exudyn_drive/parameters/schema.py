@@ -60,6 +60,9 @@ class PolachSet:
 class Adhesion:
     model: str = field(metadata={"unit": "", "check": "choice", "choices": ("polach",)})
     condition: str = field(metadata={"unit": "", "check": "choice", "choices": ("dry", "wet")})
+    speed_min: float = p("m/s")
+    speed_max: float = p("m/s")
+    creepage_max: float = p("-", "creepage")
     dry: PolachSet
     wet: PolachSet
 

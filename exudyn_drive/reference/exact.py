@@ -176,6 +176,7 @@ class ExactPropagator:
         n_steps = int(round(t_end / self.h))
         Z = self.initial_state(y0, yd0)
         r = s.regime_of(float(self.ell @ Z))
+        self.divergence_limit = 1e3 * max(s.u_G, abs(float(self.ell @ Z)), 1e-9)
         out = np.empty((self.N, n_steps + 1))
         out[:, 0] = Z
         events: list[MeshEvent] = []
@@ -183,7 +184,15 @@ class ExactPropagator:
         for k in range(1, n_steps + 1):
             Z, r = self._advance(Z, r, 0, (k - 1) * self.h, events)
             if not np.all(np.isfinite(Z)):
-                complete, message = False, f"state not finite at t = {k * self.h:.6g} s"
+                complete, message = False, f"diverged: state not finite at t = {k * self.h:.6g} s"
+                break
+            d = abs(float(self.ell @ Z))
+            if d > self.divergence_limit:
+                complete = False
+                message = (f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * self.h:.6g} s exceeds "
+                           f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))")
+                out[:, k] = Z
+                k += 1
                 break
             out[:, k] = Z
         else:

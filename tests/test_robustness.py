@@ -1,0 +1,101 @@
+"""Bad options, divergence, interrupted runs: clear one-line answers and no half-written files."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from exudyn_drive.cli import main
+from exudyn_drive.drive.excitation import ShortCircuitTorque
+from exudyn_drive.reference.exact import propagate_exact
+from exudyn_drive.reference.system import PiecewiseLinearSystem
+
+BAD_OPTIONS = [
+    (["modes", "--s0", "0.7"], "option --s0 = 0.7: outside the adhesion characteristic, expected 0 < s0 <= 0.3"),
+    (["modes", "--s0", "-0.01"], "option --s0 = -0.01: outside the adhesion characteristic"),
+    (["modes", "--s0", "0"], "option --s0 = 0: outside the adhesion characteristic"),
+    (["modes", "--speed-kmh", "400"], "option --speed-kmh = 400: outside the adhesion characteristic, expected 5 to 250 km/h"),
+    (["modes", "--speed-kmh", "-5"], "option --speed-kmh = -5"),
+    (["run", "--t-end", "-1"], "option --t-end = -1: expected a positive duration in s"),
+    (["run", "--t-end", "0"], "option --t-end = 0: expected a positive duration"),
+    (["run", "--rate", "0"], "option --rate = 0: expected a positive output rate"),
+    (["run", "--rate", "1e9"], "option --rate = 1e+09: expected a positive output rate in 1/s with at most 5e7 samples"),
+    (["run", "--modes", "0"], "option --modes = 0: expected 1 <= M <= 187"),
+    (["run", "--modes", "500"], "option --modes = 500: expected 1 <= M <= 187"),
+    (["modes", "--params", "/nonexistent/drive.toml"], "parameter file '/nonexistent/drive.toml': not found"),
+]
+
+
+@pytest.mark.parametrize("argv,message", BAD_OPTIONS, ids=[" ".join(a) for a, _ in BAD_OPTIONS])
+def test_bad_option_gives_one_line_naming_it_and_exit_2(tmp_path, capsys, argv, message):
+    if argv[0] == "run":
+        argv = argv + ["--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def test_user_error_never_prints_a_traceback_but_debug_does(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[gear]\nk_G = -1\n")
+    cmd = [sys.executable, "-m", "exudyn_drive.cli", "modes", "--params", str(f)]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    r = subprocess.run(cmd + ["--debug"], capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" in r.stderr
+
+
+def test_falling_branch_is_warned_about_not_refused(capsys):
+    # the adhesion maximum at 200 km/h is at s = 0.0141 (test_creep.py); s0 = 0.05 lies beyond it
+    assert main(["modes", "--s0", "0.05", "--count", "1"]) == 0
+    assert "falling branch" in capsys.readouterr().err
+
+
+def test_a_diverging_run_says_so_and_keeps_what_it_has():
+    # one DOF with strong negative damping: x grows like exp(500 t)
+    tq = ShortCircuitTorque(M_steady=0.0, M0=0.0, Omega=1.0, decay=0.0, phase=0.0)
+    s = PiecewiseLinearSystem(M=np.eye(1), B=np.array([[-1000.0]]), K=np.array([[1e4]]), c=np.ones(1), k_G=1e4,
+                              b_G=0.0, u_G=1e-3, f_const=np.zeros(1), load_shape=np.zeros(1), torque=tq,
+                              backlash=False, y0=np.array([1e-4]))
+    tr = propagate_exact(s, t_end=1.0, h=1e-3)
+    assert not tr.complete and tr.message.startswith("diverged")
+    assert 10 < tr.t.size < 1001 and np.all(np.isfinite(tr.y))
+
+
+def test_killed_run_leaves_no_partial_file_in_place(tmp_path):
+    """SIGKILL at random moments of a run: whatever is in place parses whole."""
+    for delay in (0.8, 1.6, 2.4):
+        out = tmp_path / f"k{delay}"
+        p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.05", "--out", str(out)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        if (out / "summary.json").exists():
+            json.loads((out / "summary.json").read_text())
+        if (out / "sensors.csv").exists():
+            lines = (out / "sensors.csv").read_text().splitlines()
+            assert len(lines) == 502 and all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
+        for png in (out / "figures").glob("[!.]*.png") if (out / "figures").exists() else []:
+            assert png.read_bytes()[-8:] == b"IEND\xaeB`\x82"  # complete PNG
+    # a later run into the same folder clears the temporary files a kill left behind
+    assert main(["run", "--t-end", "0.005", "--no-figures", "--overwrite", "--out", str(out)]) == 0
+    assert not list(out.rglob(".tmp-*"))
+
+
+def test_sigint_stops_a_run_without_a_partial_file(tmp_path):
+    out = tmp_path / "int"
+    p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.2", "--out", str(out)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode != 0
+    assert not (out / "sensors.csv").exists() or len((out / "sensors.csv").read_text().splitlines()) == 2002
+    if out.exists():
+        assert not [f for f in os.listdir(out) if f.startswith(".tmp-") and not f.startswith(".tmp-write")]
