@@ -1,4 +1,4 @@
-"""Command line: ``exudyn-drive run | modes | condensation | params``.
+"""Command line: ``exudyn-drive run | validate | modes | condensation | params``.
 
 A user error (bad parameter file, bad option) prints one line per problem and exits with
 status 2; ``--debug`` shows the traceback instead.
@@ -73,25 +73,36 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .reference.run import run_matrix
     from .results import prepare_output_dir
 
-    if args.engine != "matrix":
-        raise UserError(f"option --engine = {args.engine!r}: the Exudyn engine is not built yet; use --engine matrix")
     if not (args.t_end > 0 and args.t_end < 1e3):
         raise UserError(f"option --t-end = {args.t_end:g}: expected a positive duration in s (below 1000 s)")
     if not args.rate > 0 or args.rate * args.t_end > 5e7:
         raise UserError(f"option --rate = {args.rate:g}: expected a positive output rate in 1/s with at most 5e7 "
                         f"samples in all (t_end x rate = {args.rate * args.t_end:g})")
+    if not 0 < args.h <= 1.0 / args.rate:
+        raise UserError(f"option --h = {args.h:g}: expected a time step in s, positive and at most the output "
+                        f"interval 1/rate = {1.0 / args.rate:g} s")
     if args.modes is not None and not 1 <= args.modes <= 187:
         raise UserError(f"option --modes = {args.modes}: expected 1 <= M <= 187")
+    if args.engine == "exudyn" and args.modes is not None:
+        raise UserError("option --modes: the condensed model runs on the matrix engine (--engine matrix)")
     out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after
     model = _model(args)
-    print(f"running the short circuit: engine {args.engine}, solver {args.solver}, {args.mesh} mesh, "
-          f"{'full 187 DOF' if args.modes is None else f'{args.modes} modes'}, t_end = {args.t_end} s ...",
-          flush=True)
-    result = run_matrix(model, mesh=args.mesh, solver=args.solver, modes=args.modes, t_end=args.t_end,
-                        h=1.0 / args.rate)
+    what = "full 187 DOF" if args.modes is None else f"{args.modes} modes"
+    solver = args.solver if args.engine == "matrix" else f"generalized-alpha h = {args.h:g} s, {args.mesh_law} mesh law"
+    print(f"running the short circuit: engine {args.engine} ({solver}), {args.mesh} mesh, {what}, "
+          f"t_end = {args.t_end} s ...", flush=True)
+    if args.engine == "matrix":
+        from .reference.run import run_matrix
+
+        result = run_matrix(model, mesh=args.mesh, solver=args.solver, modes=args.modes, t_end=args.t_end,
+                            h=1.0 / args.rate, h_implicit=args.h)
+    else:
+        from .multibody.solve import run_exudyn
+
+        result = run_exudyn(model, mesh=args.mesh, t_end=args.t_end, h=args.h, output_step=1.0 / args.rate,
+                            mesh_law=args.mesh_law, creep=args.creep)
     paths = result.write(out, overwrite=True, figures=not args.no_figures)
     ev = result.event_summary()
     first = ev["first_mesh_opening_s"]
@@ -99,9 +110,24 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{'none' if first is None else f'{first:.6f} s'}, {ev['mesh_contact_losses']} contact losses, "
           f"{ev['back_flank_contacts']} back-flank contacts")
     if not result.complete:
-        print(f"warning: the run is incomplete: {result.message}", file=sys.stderr)
+        print(f"warning: the run is incomplete: {result.message}; what was computed is written", file=sys.stderr)
     print(f"wrote {len(paths)} files to {out}/: " + ", ".join(str(p.relative_to(out)) for p in paths))
     return 0 if result.complete else 1
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .multibody.validate import validate
+    from .results import prepare_output_dir
+
+    out = prepare_output_dir(args.out, args.overwrite)
+    model = _model(args)
+    print("cross-validating the Exudyn model against the matrix reference ...", flush=True)
+    rep = validate(model, out_dir=out, t_end=args.t_end, h=args.h)
+    for c in rep["checks"]:
+        flag = "pass" if c["pass"] else ("FAIL" if c["gates"] else "info")
+        print(f"  [{flag}] {c['quantity']}: {c['max_rel_diff']:.3e} (tolerance {c['tolerance']:.1e})")
+    print(f"{'PASS' if rep['passed'] else 'FAIL'}; wrote {out}/report.md, report.json, figures/")
+    return 0 if rep["passed"] else 1
 
 
 def cmd_condensation(args: argparse.Namespace) -> int:
@@ -135,9 +161,15 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_modes)
     sp = sub.add_parser("run", help="simulate the short circuit; write sensors.csv, summary.json, figures")
     _add_common(sp)
-    sp.add_argument("--engine", choices=("matrix", "exudyn"), default="matrix")
+    sp.add_argument("--engine", choices=("exudyn", "matrix"), default="exudyn",
+                    help="exudyn: the multibody model (default); matrix: the plain-matrix reference")
     sp.add_argument("--mesh", choices=("backlash", "linear"), default="backlash")
-    sp.add_argument("--solver", choices=("exact", "implicit"), default="exact")
+    sp.add_argument("--solver", choices=("exact", "implicit"), default="exact", help="matrix engine only")
+    sp.add_argument("--h", type=float, default=1e-5, help="time step of the implicit solvers [s] (default 1e-5)")
+    sp.add_argument("--mesh-law", choices=("symbolic", "python"), default="symbolic",
+                    help="Exudyn engine: compiled (symbolic) or Python user function for the mesh")
+    sp.add_argument("--creep", choices=("linear", "nonlinear"), default="linear",
+                    help="Exudyn engine: linearized creep (eq. 22) or the full mu(s, v)")
     sp.add_argument("--modes", type=int, metavar="M", help="condensed model with M master modes (eq. 36-38)")
     sp.add_argument("--t-end", type=float, default=0.2, help="simulated time after the fault [s]")
     sp.add_argument("--rate", type=float, default=1e4, help="output rate [1/s] (default 10 kHz)")
@@ -145,6 +177,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--overwrite", action="store_true", help="replace the files of an existing output folder")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     sp.set_defaults(func=cmd_run)
+    sp = sub.add_parser("validate", help="cross-validate the Exudyn model against the matrix reference")
+    _add_common(sp)
+    sp.add_argument("--t-end", type=float, default=0.2)
+    sp.add_argument("--h", type=float, default=1e-5, help="Exudyn time step [s]")
+    sp.add_argument("--out", type=Path, default=Path("out/validate"))
+    sp.add_argument("--overwrite", action="store_true")
+    sp.set_defaults(func=cmd_validate)
     sp = sub.add_parser("condensation", help="the Fig. 8 study: error (39) against the number of modes")
     _add_common(sp)
     sp.add_argument("--modes-list", type=int, nargs="+", default=None, metavar="M",

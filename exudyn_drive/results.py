@@ -48,6 +48,7 @@ class RunResult:
     q: np.ndarray
     qd: np.ndarray
     events: tuple[MeshEvent, ...] | None = None
+    events_located: str = "exactly (root of delta inside the step)"
     modes: int | None = None
     wall_time_s: float = 0.0
     complete: bool = True
@@ -71,7 +72,7 @@ class RunResult:
             return {"first_mesh_opening_s": first,
                     "mesh_contact_losses": sum(e.before == CONTACT for e in ev),
                     "back_flank_contacts": sum(e.after == BACK_FLANK for e in ev),
-                    "events_located": "exactly (root of delta inside the step)"}
+                    "events_located": self.events_located}
         out = mesh_events(self.t, self.signal("mesh_regime").values)
         out["events_located"] = "at the output samples"
         return out

@@ -41,5 +41,7 @@ def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact",
     q, qd = system.full(traj.y), system.full(traj.yd)
     return RunResult(model=model, engine="matrix", mesh=mesh, solver=traj.solver, t=traj.t, q=q, qd=qd,
                      events=traj.events, modes=modes if system.basis is not None else None,
+                     events_located="exactly (root of delta inside the step)" if solver == "exact"
+                     else "at the solver steps (delta interpolated linearly)",
                      wall_time_s=time.perf_counter() - t0, complete=traj.complete, message=traj.message,
                      info=dict(traj.info))
