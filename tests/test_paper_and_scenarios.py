@@ -1,0 +1,60 @@
+"""Scenario scripts run (short horizon) and write what they promise; the paper table's reproduced rows hold."""
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import exudyn_drive as ed
+from exudyn_drive.paper import comparison_rows, default_runs, markdown
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ["short_circuit_200kmh", "speed_series", "creepage_series", "fault_phase", "your_drive"]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_scenario_runs_and_writes_parseable_outputs(tmp_path, name):
+    out = tmp_path / name
+    r = subprocess.run([sys.executable, str(ROOT / "scenarios" / f"{name}.py"), "--t-end", "0.01", "--out", str(out)],
+                       capture_output=True, text=True, cwd=ROOT / "scenarios", timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert f"wrote {out}" in r.stdout
+    summaries = list(out.rglob("summary.json"))
+    assert summaries
+    for s in summaries:
+        d = json.loads(s.read_text())
+        assert d["complete"] and d["t_end_s"] == pytest.approx(0.01)
+        with open(s.parent / "sensors.csv") as f:
+            rows = list(csv.reader(f))
+        assert rows[0][0] == "time [s]" and len(rows) == 102
+    if (out / "series.csv").exists():
+        rows = list(csv.reader(open(out / "series.csv")))
+        assert len(rows) >= 3 and all(len(x) == len(rows[0]) for x in rows)
+    assert list(out.rglob("*.png"))
+
+
+@pytest.fixture(scope="module")
+def table():
+    default = ed.paper_case()
+    paper_like = ed.paper_case(ed.load_parameters(ed.data_file("paper_like_drive.toml")))
+    backlash, linear = default_runs(default)
+    return comparison_rows(default, paper_like, backlash, linear, condensation_T=0.05)
+
+
+def test_paper_comparison_reproduced_rows(table):
+    status = {r.quantity: r.status for r in table}
+    for q in ("degrees of freedom (Tab. 1)", "blocks RM, G, S, H, W (Tab. 1)", "rigid-body modes of (37)",
+              "frequency of the short-circuit torque", "motor torque after 0.2 s",
+              "condensation m = 80 suitable (Fig. 8)", "linear vs backlash: gear force differs much (Fig. 9)",
+              "linear vs backlash: ring 17 / packet torsion differs less (Fig. 11)",
+              "linear vs backlash: bearing B2 differs less than the gear force (Fig. 12)",
+              "dominant frequencies of the response (gear force, backlash mesh)"):
+        assert status[q] == "reproduced", q
+    assert status["lowest oscillatory eigenvalue, paper_like data"] == "calibrated"
+    for r in table:
+        if r.status == "different":
+            assert r.note, r.quantity  # every difference says why
+    text = markdown(table)
+    assert text.count("| reproduced |") == 10 and "| calibrated |" in text
