@@ -140,9 +140,12 @@ def mode_shape_figure(model: DriveModel, path: Path, n_modes: int = 6) -> Path:
 def series_figure(runs: Sequence[RunResult], labels: Sequence[str], signal: str, title: str, path: Path) -> Path:
     """One signal of several runs overlaid."""
     fig, ax = plt.subplots(figsize=(8, 4.2))
-    for r, lab in zip(runs, labels):
+    styles = ("-", "--", ":", "-.")
+    for k, (r, lab) in enumerate(zip(runs, labels)):
         s = r.signal(signal)
-        ax.plot(r.t, s.values, lw=0.9, label=lab)
+        ax.plot(r.t, s.values, lw=0.9, ls=styles[k % 4] if len(runs) <= 4 else "-", label=lab)
+    if len({r.model for r in runs}) == 1:  # one drive: shade where its (first) backlash run has the mesh open
+        shade_mesh_open(ax, next((r for r in runs if r.mesh == "backlash"), runs[0]))
     s = runs[0].signal(signal)
     ax.set(xlabel="time t [s]", ylabel=f"{s.name} [{s.unit}]", title=title)
     ax.grid(alpha=0.3)
