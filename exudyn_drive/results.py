@@ -29,6 +29,8 @@ PAPER_FIGURES = {
 }
 
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 TMP_PREFIX = ".tmp-"  # temporary files of an unfinished write; a later run in the folder removes them
 
 
@@ -167,6 +169,7 @@ def atomic_path(path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{TMP_PREFIX}{path.stem}.", suffix=path.suffix or ".tmp")
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the permissions of a normal one
     try:
         yield Path(tmp)
         os.replace(tmp, path)
