@@ -85,11 +85,15 @@ def cmd_run(args: argparse.Namespace) -> int:
                         f"interval 1/rate = {1.0 / args.rate:g} s")
     if args.modes is not None and not 1 <= args.modes <= 187:
         raise UserError(f"option --modes = {args.modes}: expected 1 <= M <= 187")
+    if args.cb_modes < 0:
+        raise UserError(f"option --cb-modes = {args.cb_modes}: expected a number of modes >= 0")
     if args.engine == "exudyn" and args.modes is not None:
         raise UserError("option --modes: the condensed model runs on the matrix engine (--engine matrix)")
     out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after
     model = _model(args)
     what = "full 187 DOF" if args.modes is None else f"{args.modes} modes"
+    if args.engine == "exudyn" and args.bodies == "craig_bampton":
+        what = f"Craig-Bampton bodies, {args.cb_modes} fixed-interface modes each"
     solver = args.solver if args.engine == "matrix" else f"generalized-alpha h = {args.h:g} s, {args.mesh_law} mesh law"
     print(f"running the short circuit: engine {args.engine} ({solver}), {args.mesh} mesh, {what}, "
           f"t_end = {args.t_end} s ...", flush=True)
@@ -102,7 +106,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         from .multibody.solve import run_exudyn
 
         result = run_exudyn(model, mesh=args.mesh, t_end=args.t_end, h=args.h, output_step=1.0 / args.rate,
-                            mesh_law=args.mesh_law, creep=args.creep)
+                            mesh_law=args.mesh_law, creep=args.creep, bodies=args.bodies, cb_modes=args.cb_modes)
     paths = result.write(out, overwrite=True, figures=not args.no_figures)
     ev = result.event_summary()
     first = ev["first_mesh_opening_s"]
@@ -170,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="Exudyn engine: compiled (symbolic) or Python user function for the mesh")
     sp.add_argument("--creep", choices=("linear", "nonlinear"), default="linear",
                     help="Exudyn engine: linearized creep (eq. 22) or the full mu(s, v)")
+    sp.add_argument("--bodies", choices=("full", "craig_bampton"), default="full",
+                    help="Exudyn engine: full FE bodies or Craig-Bampton reduced ones (coupling nodes kept)")
+    sp.add_argument("--cb-modes", type=int, default=8, help="fixed-interface modes per body for --bodies craig_bampton")
     sp.add_argument("--modes", type=int, metavar="M", help="condensed model with M master modes (eq. 36-38)")
     sp.add_argument("--t-end", type=float, default=0.2, help="simulated time after the fault [s]")
     sp.add_argument("--rate", type=float, default=1e4, help="output rate [1/s] (default 10 kHz)")

@@ -72,6 +72,21 @@ Items
   damping matrix B_bar (eq. 24, non-symmetric) and the constant f_0 as its force vector (the N0
   entry left out, as in model.f0); ``"nonlinear"``: the force f_i(q') of eq. (18)-(20) with the
   full mu(s, v) of model.law as forceUserFunction, with its analytic velocity Jacobian.
+
+Condensed bodies (``bodies="craig_bampton"``)
+---------------------------------------------
+Each flexible body is reduced by `craig_bampton` (numpy): the FE nodes that carry couplings,
+loads, the mesh or creep (`cb_boundary_nodes`: rotor 3, 6-10, 14, 16 -- bearings, packet
+springs and torque, copper bars to the rings, pinion; hollow shaft 21, 25; wheelset 27, 28, 30,
+31 -- journals, wheels with creep and track, claw clutch on 30) stay physical
+`NodeRigidBodyRxyz` nodes, so every connector, element and load attaches exactly as in the full
+model; the interior nodes are replaced by one `NodeGenericODE2` per body (``<body>_modes``)
+holding ``cb_modes`` fixed-interface modal coordinates. The body is one `ObjectGenericODE2` over
+[boundary nodes..., modal node] with M_r = T^T M T, K_r = T^T K T and D_r = beta K_r (turned into
+S on the boundary coordinates). ``ExudynDrive.R`` (187 x n_ode2) rebuilds the paper coordinates,
+interior nodes included: q_paper = R q_exu; ``ExudynDrive.P`` projects (P R = I). Since the
+static loads act on boundary nodes only, the static state lies in the reduced space (Guyan
+property): its modal coordinates are zero up to round-off (`ExudynDrive.cb_info`).
 """
 from __future__ import annotations
 
@@ -89,6 +104,8 @@ MESH_MODELS = ("backlash", "linear")
 MESH_LAWS = ("symbolic", "python")
 CREEP_MODELS = ("linear", "nonlinear")
 STATOR_MODELS = ("linear", "rigid")
+BODY_MODELS = ("full", "craig_bampton")
+CB_MODES_DEFAULT = 8  # fixed-interface modes per body (the lowest are 4.6 kHz rotor, see cb_info)
 _ROTOR_SIGN = np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])  # blockdiag(T_S,RM, T_S,RM) diagonal
 
 
@@ -128,6 +145,14 @@ class ExudynDrive:
     sensors: list[tuple[object, np.ndarray, bool]] = field(default_factory=list)  # (sensor, ODE2 indices, velocity?)
     aux_index: int | None = None  # ODE2 index of the mesh coordinate z (symbolic variant)
     keep_alive: list = field(default_factory=list)  # symbolic user functions must outlive the run
+    bodies: str = "full"
+    R: np.ndarray | None = None  # (187, n_ode2): q_paper = R q_exu (default P^T, the signed permutation)
+    cb: dict = field(default_factory=dict)  # body name -> CraigBampton (bodies="craig_bampton")
+    cb_info: dict = field(default_factory=dict)  # per body: boundary nodes, modes, frequencies, start residual
+
+    def __post_init__(self):
+        if self.R is None:
+            self.R = self.P.T.copy()
 
     @property
     def n_ode2(self) -> int:
@@ -162,12 +187,14 @@ class ExudynDrive:
         return self.P @ q_paper
 
     def to_paper(self, q_exu: np.ndarray) -> np.ndarray:
-        """Paper coordinates (187,) or (187, nt) from Exudyn ODE2 coordinates (auxiliaries dropped)."""
-        return self.P.T @ q_exu
+        """Paper coordinates (187,) or (187, nt) from Exudyn ODE2 coordinates (auxiliaries dropped;
+        Craig-Bampton interior nodes rebuilt by T)."""
+        return self.R @ q_exu
 
     def matrix_to_exudyn(self, A: np.ndarray) -> np.ndarray:
-        """A 187 x 187 paper-coordinate matrix (M, B, K) in Exudyn coordinates (without auxiliaries)."""
-        return self.P @ A @ self.P.T
+        """A 187 x 187 paper-coordinate matrix (M, B, K) in Exudyn coordinates (without auxiliaries):
+        R^T A R (= P A P^T for full bodies; the Galerkin projection for Craig-Bampton bodies)."""
+        return self.R.T @ A @ self.R
 
 
 def _csr(A: np.ndarray):
@@ -194,17 +221,65 @@ def _zero_jacobian_sparse(n: int):
     return jac
 
 
+def cb_boundary_nodes(model: DriveModel) -> dict[str, tuple[int, ...]]:
+    """Body name -> its FE nodes that carry a coupling, the mesh, a creep contact or a load (paper order).
+
+    Read off the model: the nodes a coupling's deformation matrix, c_G or the torque shape touch,
+    and the creep contact nodes. Default data: rotor 3, 6-10, 14, 16; hollow shaft 21, 25;
+    wheelset 27, 28, 30, 31.
+    """
+    used: set[int] = set()
+    for c in model.couplings:
+        D = c.deformation_matrix(model.geometry)
+        used |= {_node_of_index(int(i)) for i in np.nonzero(np.any(D != 0.0, axis=0))[0]}
+    used |= {_node_of_index(int(i)) for i in np.nonzero(model.mesh.c_G)[0]}
+    used |= {_node_of_index(int(i)) for i in np.nonzero(model.torque_shape)[0]}
+    used |= {ct.node for ct in model.contacts}
+    return {b.name: tuple(n for n in b.nodes if n in used) for b in model.bodies}
+
+
+def _cb_modes_of(cb_modes, name: str) -> int | None:
+    if isinstance(cb_modes, dict):
+        return cb_modes.get(name, CB_MODES_DEFAULT)
+    return cb_modes
+
+
+def reduce_bodies(model: DriveModel, cb_modes=CB_MODES_DEFAULT) -> dict:
+    """Body name -> (CraigBampton, boundary nodes) for every flexible body of ``model``.
+
+    cb_modes: fixed-interface modes per body, an int (all bodies), None (all interior modes) or
+    a dict body name -> int.
+    """
+    from .craig_bampton import craig_bampton
+
+    out = {}
+    for body, bnodes in zip(model.bodies, cb_boundary_nodes(model).values()):
+        local = np.concatenate([6 * body.nodes.index(n) + np.arange(6) for n in bnodes])
+        mats = body.matrices
+        n = _cb_modes_of(cb_modes, body.name)
+        n_int = 6 * (len(body.nodes) - len(bnodes))
+        if n is not None and (int(n) != n or not 0 <= n <= n_int):
+            raise ValueError(f"cb_modes = {n} for {body.name}: expected an integer 0 ... {n_int} (its interior "
+                             f"coordinates: nodes {[k for k in body.nodes if k not in bnodes]}), or None for all")
+        out[body.name] = (craig_bampton(mats.M, mats.K, local, n), bnodes)
+    return out
+
+
 def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "symbolic", creep: str = "linear",
                  q0: np.ndarray | None = None, qd0: np.ndarray | None = None, sparse: bool = True,
                  torque: bool = True, static_loads: bool = True, stator: str = "linear",
-                 rings: str = "linear") -> ExudynDrive:
+                 rings: str = "linear", bodies: str = "full", cb_modes=CB_MODES_DEFAULT) -> ExudynDrive:
     """Build and assemble the Exudyn model of ``model``.
 
     q0, qd0: initial paper coordinates (default: ``model.static_state`` at rest, see `solve`).
     sparse: the FE bodies' K and D as sparse matrices (10x cheaper per step than dense).
     torque, static_loads: include the short-circuit torque loads and the constant creep loads
     f_0 (off for a pure linearization).
+    bodies: "full" (one node per FE node) or "craig_bampton" (coupling nodes physical, interior
+    as ``cb_modes`` fixed-interface modes per body: int, None = all, or dict body name -> int).
     """
+    if bodies not in BODY_MODELS:
+        raise ValueError(f"bodies = {bodies!r}: expected one of {BODY_MODELS}")
     if mesh not in MESH_MODELS:
         raise ValueError(f"mesh = {mesh!r}: expected one of {MESH_MODELS}")
     if mesh_law not in MESH_LAWS:
@@ -220,6 +295,10 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
     s_glob = paper_to_global()
     q0_S, qd0_S = s_glob * q0, s_glob * qd0
 
+    reduced = reduce_bodies(model, cb_modes) if bodies == "craig_bampton" else {}
+    interior_nodes = {n for b in model.bodies if b.name in reduced for n in b.nodes
+                      if n not in reduced[b.name][1]}
+
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     items: dict[str, tuple[str, int]] = {}
@@ -234,6 +313,8 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
     nodes: dict[int, int] = {}
     for node in range(1, 33):
         s = dofs.node_start(node)
+        if node in interior_nodes:
+            continue
         if node == 19:
             nodes[node] = mbs.AddNode(eii.NodeGenericODE2(
                 name="node_19_phi", referenceCoordinates=[0.0], numberOfODE2Coordinates=1,
@@ -243,6 +324,29 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
             name=f"node_{node}", referenceCoordinates=[*map(float, geom.positions[node]), 0.0, 0.0, 0.0],
             initialCoordinates=list(map(float, q0_S[s:s + 6])),
             initialVelocities=list(map(float, qd0_S[s:s + 6]))))
+    modal_nodes: dict[str, int] = {}
+    cb_info: dict[str, dict] = {}
+    for body in model.bodies:
+        if body.name not in reduced:
+            continue
+        cb, bnodes = reduced[body.name]
+        pidx = np.concatenate([np.arange(dofs.node_start(n), dofs.node_start(n) + 6) for n in body.nodes])
+        y0, yd0 = cb.project(q0[pidx]), cb.project(qd0[pidx])
+        x0 = q0[pidx]
+        cb_info[body.name] = {
+            "boundary_nodes": list(bnodes), "interior_nodes": [n for n in body.nodes if n not in bnodes],
+            "n_fixed": cb.n_fixed, "n_reduced": cb.n_reduced, "n_full": int(pidx.size),
+            "fixed_interface_hz": cb.frequencies_hz.tolist(),
+            "next_fixed_interface_hz": (float(cb.all_frequencies_hz[cb.n_fixed])
+                                        if cb.n_fixed < cb.all_frequencies_hz.size else None),
+            # how far q0 of this body is from the reduced space (0 for a static state under boundary loads)
+            "start_residual_rel": float(np.linalg.norm(cb.expand(y0) - x0) / max(np.linalg.norm(x0), 1e-300))}
+        if cb.n_fixed:
+            nb = cb.n_boundary
+            modal_nodes[body.name] = mbs.AddNode(eii.NodeGenericODE2(
+                name=f"{body.name}_modes", referenceCoordinates=[0.0] * cb.n_fixed,
+                numberOfODE2Coordinates=cb.n_fixed, initialCoordinates=list(map(float, y0[nb:])),
+                initialCoordinates_t=list(map(float, yd0[nb:]))))
     ground = add_object("ground", eii.ObjectGround(referencePosition=[0.0, 0.0, 0.0]))
 
     def gmat(node_list):
@@ -274,6 +378,21 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
 
     # ---- flexible bodies (FE matrices in the body frame -> S) ----
     for body in model.bodies:
+        if body.name in reduced:
+            cb, bnodes = reduced[body.name]
+            _, sb = gmat(bnodes)
+            sr = np.concatenate([sb, np.ones(cb.n_fixed)])  # S turn of the boundary coordinates only
+            Mr, Kr = fe_matrix(cb.M, sr), fe_matrix(cb.K, sr)
+            Dr = body.beta * Kr
+            if sparse:
+                Mr, Kr, Dr, jac = _csr(Mr), _csr(Kr), _csr(Dr), _zero_jacobian_sparse(cb.n_reduced)
+            else:
+                jac = _zero_jacobian_dense(cb.n_reduced)
+            node_numbers = [nodes[n_] for n_ in bnodes] + ([modal_nodes[body.name]] if cb.n_fixed else [])
+            add_object(body.name, eii.ObjectGenericODE2(
+                name=body.name, nodeNumbers=node_numbers, massMatrix=Mr, stiffnessMatrix=Kr, dampingMatrix=Dr,
+                jacobianUserFunction=jac))
+            continue
         mats = body.matrices
         _, signs = gmat(body.nodes)
         generic(body.name, list(body.nodes), M=fe_matrix(mats.M, signs), K=fe_matrix(mats.K, signs),
@@ -489,12 +608,30 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
     # ---- coordinate map ----
     n_ode2 = mbs.systemData.ODE2Size()
     P = np.zeros((n_ode2, dofs.N_DOF))
+    R = np.zeros((dofs.N_DOF, n_ode2))
     for node, ni in nodes.items():
         i0 = mbs.GetNodeODE2Index(ni)
         idx, signs = gmat([node])
         P[i0 + np.arange(len(idx)), idx] = signs
+        R[idx, i0 + np.arange(len(idx))] = signs
+    for body in model.bodies:
+        if body.name not in reduced:
+            continue
+        cb, bnodes = reduced[body.name]
+        nb = cb.n_boundary
+        pidx = np.concatenate([np.arange(dofs.node_start(n), dofs.node_start(n) + 6) for n in body.nodes])
+        _, sb = gmat(bnodes)
+        e_b = np.concatenate([mbs.GetNodeODE2Index(nodes[n]) + np.arange(6) for n in bnodes])
+        R[np.ix_(pidx, e_b)] = cb.T[:, :nb] * sb[None, :]
+        if cb.n_fixed:
+            e_m = mbs.GetNodeODE2Index(modal_nodes[body.name]) + np.arange(cb.n_fixed)
+            R[np.ix_(pidx, e_m)] = cb.T[:, nb:]
+            Q = cb.projection
+            P[np.ix_(e_m, pidx)] = Q[nb:, :]
+        cb_info[body.name]["modal_node"] = int(modal_nodes[body.name]) if cb.n_fixed else None
     drive = ExudynDrive(model=model, SC=SC, mbs=mbs, mesh=mesh, mesh_law=mesh_law, creep=creep, stator=stator, P=P,
-                        nodes=nodes, items=items, keep_alive=keep)
+                        nodes=nodes, items=items, keep_alive=keep, bodies=bodies, R=R,
+                        cb={k: v[0] for k, v in reduced.items()}, cb_info=cb_info)
     if aux_index is not None:
         drive.aux_index = int(mbs.GetNodeODE2Index(n_aux))
     return drive

@@ -46,9 +46,9 @@ SOLVER_NAME = "exudyn-generalized-alpha"
 def add_sensors(drive: ExudynDrive) -> list:
     """Coordinates and velocities of every ODE2 coordinate, stored internally.
 
-    One `SensorBody` per FE body (all its nodes' coordinates at once), one `SensorNode` for every
-    node not in an FE body (rings, gearbox wheel, stator, the mesh coordinate). Needs a new
-    Assemble() afterwards.
+    One `SensorBody` per FE body (all its nodes' coordinates at once; with Craig-Bampton bodies its
+    boundary nodes and modal coordinates), one `SensorNode` for every node not in an FE body
+    (rings, gearbox wheel, stator, the mesh coordinate). Needs a new Assemble() afterwards.
     """
     import exudyn as exu
     import exudyn.itemInterface as eii
@@ -58,7 +58,7 @@ def add_sensors(drive: ExudynDrive) -> list:
     in_body = set()
     for body in drive.model.bodies:
         kind, obj = drive.items[body.name]
-        idx = np.concatenate([mbs.GetNodeODE2Index(drive.nodes[n]) + np.arange(6) for n in body.nodes])
+        idx = np.asarray(mbs.systemData.GetObjectLTGODE2(obj), dtype=int)  # the body's coordinates, in order
         in_body |= set(body.nodes)
         for vel, ovt in ((False, exu.OutputVariableType.Coordinates), (True, exu.OutputVariableType.Coordinates_t)):
             s = mbs.AddSensor(eii.SensorBody(bodyNumber=obj, outputVariableType=ovt, storeInternal=True,
@@ -112,7 +112,7 @@ class _EventTracker:
 
     def __init__(self, drive: ExudynDrive):
         m = drive.model
-        self.c = drive.P @ m.mesh.c_G  # delta = c^T q_exu (zero on auxiliaries)
+        self.c = drive.R.T @ m.mesh.c_G  # delta = c^T R q_exu (zero on auxiliaries)
         self.mesh = m.mesh
         self.events: list[MeshEvent] = []
         self.t_prev, self.d_prev = 0.0, float(m.mesh.c_G @ m.static_state)
@@ -192,7 +192,8 @@ def collect(drive: ExudynDrive, t_expected: np.ndarray | None = None) -> tuple[n
 def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: float = 1e-5,
                output_step: float = 1e-4, mesh_law: str = "symbolic", creep: str = "linear",
                spectral_radius: float = 1.0, track_events: bool = True, sparse: bool = True,
-               q0: np.ndarray | None = None, stator: str = "linear", rings: str = "linear") -> RunResult:
+               q0: np.ndarray | None = None, stator: str = "linear", rings: str = "linear",
+               bodies: str = "full", cb_modes=None) -> RunResult:
     """Simulate the fault with the Exudyn multibody model; output every ``output_step``.
 
     mesh: "backlash" (three-regime law) or "linear"; mesh_law: "symbolic" (compiled scalar law
@@ -202,6 +203,10 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     stator, rings: "linear" (default: small-rotation rigid bodies, a 6 x 6 rigid mass matrix on a
     NodeRigidBodyRxyz, as in the paper's linear model) or "rigid" (`ObjectRigidBody`: finite
     rotations, geometrically nonlinear; see `build` and the validation diagnostics).
+    bodies: "full" (default) or "craig_bampton" (coupling nodes physical, the interior of each
+    flexible body as ``cb_modes`` fixed-interface modes: int, dict body name -> int, or None for
+    `build.CB_MODES_DEFAULT`); q and qd are still the 187 paper coordinates (interior nodes rebuilt
+    with the reduction's T).
     """
     if not (np.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end = {t_end}: expected a positive duration in s")
@@ -212,8 +217,9 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     import exudyn as exu
 
     wall0 = time.perf_counter()
+    cb_kw = {} if cb_modes is None else {"cb_modes": cb_modes}
     drive = build_exudyn(model, mesh=mesh, mesh_law=mesh_law, creep=creep, q0=q0, sparse=sparse, stator=stator,
-                         rings=rings)
+                         rings=rings, bodies=bodies, **cb_kw)
     add_sensors(drive)
     t_build = time.perf_counter() - wall0
     sim = simulation_settings(t_end, h, output_step, spectral_radius, sparse)
@@ -245,7 +251,9 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     info = {"h": h, "output_step": output_step, "mesh_law": mesh_law if mesh == "backlash" else "linear matrix",
             "creep": creep, "stator": stator, "rings": rings, "spectral_radius": spectral_radius, "linear_solver": "EigenSparse" if sparse else "EXUdense",
             "modified_newton": True, "build_s": t_build, "solve_s": t_solve, "n_ode2": drive.n_ode2,
-            "inventory": drive.inventory, **solver_statistics(drive.mbs)}
+            "inventory": drive.inventory, "bodies": bodies, **solver_statistics(drive.mbs)}
+    if drive.cb_info:
+        info["craig_bampton"] = drive.cb_info
     events = None  # without tracking, RunResult counts events from the output samples
     if tracker is not None:
         events = tuple(tracker.events)
