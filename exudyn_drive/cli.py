@@ -1,4 +1,4 @@
-"""Command line: ``exudyn-drive run | validate | modes | condensation | params``.
+"""Command line: ``exudyn-drive run | validate | modes | condensation | bench | sweep | stability-map | load-map | params``.
 
 A user error (bad parameter file, bad option) prints one line per problem and exits with
 status 2; ``--debug`` shows the traceback instead.
@@ -148,6 +148,18 @@ def cmd_condensation(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import format_table, run_bench, write_json
+
+    print("benchmark (medians of repeated runs in this process; compare ratios, not seconds) ...", flush=True)
+    result = run_bench(quick=args.quick, repeats=args.repeats)
+    print(format_table(result))
+    if args.json:
+        write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
 def cmd_params(args: argparse.Namespace) -> int:
     load_parameters(args.params)  # validate first
     for row in parameter_table(args.params):
@@ -200,6 +212,15 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", type=Path, default=Path("out/condensation"))
     sp.add_argument("--overwrite", action="store_true")
     sp.set_defaults(func=cmd_condensation)
+    sp = sub.add_parser("bench", help="time the engines; one table, ratios to the exact propagator")
+    sp.add_argument("--quick", action="store_true", help="short events and one repeat (seconds, for CI)")
+    sp.add_argument("--repeats", type=int, default=None)
+    sp.add_argument("--json", type=Path, metavar="FILE", help="also write {case: {median_s, ratio_to_exact}}")
+    sp.add_argument("--debug", action="store_true")
+    sp.set_defaults(func=cmd_bench)
+    from .studies.cli_entry import add_commands
+
+    add_commands(sub)  # sweep, stability-map, load-map
     sp = sub.add_parser("params", help="list the parameter set with units, labels and sources")
     sp.add_argument("--params", type=Path, metavar="FILE")
     sp.add_argument("--debug", action="store_true")

@@ -39,7 +39,7 @@ def write_series_table(runs: Sequence[RunResult], labels: Sequence[str], out: Pa
                        values: Sequence[float], unit: str) -> Path:
     """series.csv: the scanned value, events and the peak |signal| of every case."""
     buf = io.StringIO()
-    buf.write(",".join([f"case [-]", f"{key} [{unit}]", "first_mesh_opening [s]", "mesh_contact_losses [-]",
+    buf.write(",".join(["case [-]", f"{key} [{unit}]", "first_mesh_opening [s]", "mesh_contact_losses [-]",
                         "back_flank_contacts [-]"] + [f"peak_{s} [{runs[0].signal(s).unit}]" for s in PEAK_SIGNALS]) + "\n")
     for lab, val, r in zip(labels, values, runs):
         ev = r.event_summary()

@@ -147,6 +147,9 @@ def damped_shapes(M: np.ndarray, B: np.ndarray, K: np.ndarray) -> list[tuple[com
     """(eigenvalue, velocity shape q') of M q'' + B q' + K q = 0, one per pair (Im >= 0)."""
     w2, V = sl.eigh(K, M)
     omega = np.sqrt(np.clip(w2, 0.0, None))
+    # a rigid mode's omega^2 comes out as round-off (+-1e-10, depending on BLAS threading);
+    # its square root would split the double eigenvalue 0 into a complex pair of size 1e-4 1/s
+    omega[np.abs(w2) < (2 * np.pi * RIGID_TOL_HZ) ** 2] = 0.0
     n = len(omega)
     Bm = V.T @ B @ V
     A = np.block([[np.zeros((n, n)), np.diag(omega)], [-np.diag(omega), -Bm]])

@@ -5,7 +5,6 @@ import io
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 
 from ..drive.model import DriveModel
 from ..reference.exact import propagate_exact
