@@ -32,3 +32,16 @@ def test_bad_parameter_file_gives_one_line_per_problem_and_exit_2(tmp_path):
 def test_bad_option_is_named(capsys):
     assert main(["modes", "--speed-kmh", "-5"]) == 2
     assert "--speed-kmh" in capsys.readouterr().err
+
+
+def test_bench_json_has_the_cases_of_the_issue(tmp_path):
+    """The JSON layout only; the benchmark's times are never asserted (shared, noisy machines)."""
+    from exudyn_drive.bench import REFERENCE, write_json
+
+    fake = {"t_end_s": 0.05, "repeats": 1, "quick": True, "peak_memory_MiB": 1.0,
+            "cases": {k: {"median_s": 1.0, "ratio_to_exact": 1.0} for k in REFERENCE}}
+    write_json(fake, tmp_path / "b.json")
+    data = json.loads((tmp_path / "b.json").read_text())
+    for key in ("exact_full_10khz", "exact_full_100khz", "exact_m80", "implicit_full", "exudyn_full", "exudyn_m80",
+                "sweep_400"):
+        assert set(data[key]) == {"median_s", "ratio_to_exact"}

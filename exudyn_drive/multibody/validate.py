@@ -83,7 +83,7 @@ def linearization_checks(model: DriveModel) -> tuple[list[dict], dict]:
         j = cols[list(rows).index(int(np.nonzero(a == lo)[0][0]))]
         info["lowest_oscillatory_hz"] = {"matrix": [lo.real / (2 * np.pi), lo.imag / (2 * np.pi)],
                                          "exudyn": [b[j].real / (2 * np.pi), b[j].imag / (2 * np.pi)]}
-    return checks, {"inventory": drive.inventory, **info}
+    return checks, {"inventory": drive.inventory, "item_roles": dict(drive.item_roles), **info}
 
 
 def _signal_error(run, ref, name: str) -> float:
@@ -151,7 +151,8 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
               "operating_point": {"s0": model.s0, "speed_kmh": model.speed * 3.6,
                                   "N0": model.params.operating_point.N0},
               "parameters": model.params.meta.name, "h": h, "t_end": t_end,
-              "eigen": {k: v for k, v in lin_info.items() if k != "inventory"},
+              "item_roles": lin_info["item_roles"],
+              "eigen": {k: v for k, v in lin_info.items() if k not in ("inventory", "item_roles")},
               "event_summary": {"exact": ref_bl.event_summary(), "exudyn": bl.event_summary()},
               "timings": timings, "passed": all(c["pass"] for c in checks if c["gates"])}
     if diagnostics:
@@ -202,6 +203,11 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
               "it and measure the difference of the two models."]
     lines += ["", "## Inventory", "", "| Exudyn item type | count |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in report["inventory"].items()]
+    lines += ["", "## What each part of the drive is in Exudyn", "", "| drive component | Exudyn item |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in report.get("item_roles", {}).items()]
+    lines += ["", "Couplings whose point lies off the node are ObjectGenericODE2 coupling elements with the "
+              "Coupling's own D^T K D (a connector between node markers would act at the nodes: 2.4 % wrong "
+              "stiffness), and the stator and rings are small-rotation rigid bodies; docs/model.md sect. 13."]
     if "diagnostics" in report:
         lines += ["", "## Diagnostics: the ObjectRigidBody variants (not checks)", "",
                   "```", json.dumps(report["diagnostics"], indent=2, default=float), "```"]
