@@ -234,6 +234,12 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except BrokenPipeError:  # output piped into head & co.
         return 0
+    except KeyboardInterrupt:
+        if getattr(args, "debug", False):
+            raise
+        print("exudyn-drive: interrupted; files already in place are complete, nothing half-written was left",
+              file=sys.stderr)
+        return 130
     except (ParameterError, UserError, OutputError, ValueError) as e:
         if getattr(args, "debug", False):
             raise
