@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import tempfile
+import threading
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -122,8 +124,9 @@ class RunResult:
     def write(self, out_dir: str | Path, overwrite: bool = False, figures: bool = True) -> list[Path]:
         """Write sensors.csv, summary.json and figures/*.png into out_dir; returns the paths."""
         out = prepare_output_dir(out_dir, overwrite)
-        written = [self.write_csv(out / "sensors.csv"), _write_atomic(out / "summary.json",
-                                                                      json.dumps(self.summary(), indent=2))]
+        summary = json.dumps(self.summary(), indent=2)
+        with deferred_interrupts():  # sensors.csv and summary.json land together or not at all
+            written = [self.write_csv(out / "sensors.csv"), _write_atomic(out / "summary.json", summary)]
         if figures:
             written += self.plot(out / "figures")
         return written
@@ -161,6 +164,19 @@ def prepare_output_dir(out_dir: str | Path, overwrite: bool) -> Path:
     except OSError as e:
         raise OutputError(f"output folder {str(out)!r}: not writable ({e.strerror or e})") from None
     return out
+
+
+@contextmanager
+def deferred_interrupts():
+    """Hold SIGINT and SIGTERM back for a short block (delivered when it ends); main thread only."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 @contextmanager
