@@ -218,26 +218,3 @@ def add_commands(subparsers) -> None:
     _add_execution(sp, "out/stability_map")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat map")
     sp.set_defaults(func=cmd_stability_map)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Standalone entry (the same handlers and error style as ``exudyn-drive``)."""
-    import sys
-
-    ap = argparse.ArgumentParser(prog="exudyn-drive")
-    add_commands(ap.add_subparsers(dest="command", required=True))
-    args = ap.parse_args(argv)
-    try:
-        return args.func(args)
-    except ValueError as e:
-        if args.debug:
-            raise
-        for line in str(e).splitlines():
-            print(f"exudyn-drive: error: {line}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())
