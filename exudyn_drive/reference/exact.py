@@ -35,18 +35,6 @@ MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s
 HERMITE_SAMPLES = np.linspace(0.0, 1.0, 9)[1:-1]
 
 
-def _taylor_expm(A: np.ndarray) -> np.ndarray:
-    """exp(A) by its Taylor series, for |A|_1 <= 1/2 (truncation below 1e-17)."""
-    out = np.eye(A.shape[0])
-    term = np.eye(A.shape[0])
-    for k in range(1, 40):
-        term = term @ A / k
-        out += term
-        if np.abs(term).sum(axis=0).max() < 1e-17:
-            break
-    return out
-
-
 def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> float:
     """The root in [0, 1] of the cubic Hermite interpolant of delta - thr (v: rates times tau)."""
     a = 2 * d0 + v0 - 2 * d1 + v1
@@ -63,6 +51,9 @@ class _Regime:
     A: np.ndarray
     norm: float
     levels: dict[int, np.ndarray] = field(default_factory=dict)
+    powers: list[np.ndarray] | None = None  # (A tau_base)^k / k!
+    power_norms: list[float] | None = None
+    base: int = 0
 
 
 class ExactPropagator:
@@ -108,16 +99,39 @@ class ExactPropagator:
     def _phi(self, reg: _Regime, level: int) -> np.ndarray:
         """expm(A h / 2^level), cached.
 
-        Levels with |A tau|_1 < 1/2 are summed as a Taylor series of matrices; coarser levels
-        are squared up from the first such level (scaling and squaring, as in expm).
+        At the base level L, the first with |A tau|_1 < 1/2, the Taylor terms (A tau_L)^k / k!
+        are computed once; every finer level is the same series with the scalars 2^-(j-L) k
+        (sums of stored matrices, no products), and coarser levels are squared up from L
+        (scaling and squaring, as in expm).
         """
-        if level not in reg.levels:
-            j = level
-            while j not in reg.levels and reg.norm * self.h / 2.0**j >= 0.5:
-                j += 1
-            if j not in reg.levels:
-                reg.levels[j] = _taylor_expm(reg.A * (self.h / 2.0**j))
-            for i in range(j - 1, level - 1, -1):
+        if level in reg.levels:
+            return reg.levels[level]
+        if reg.powers is None:
+            reg.base = max(0, int(np.ceil(np.log2(max(reg.norm * self.h / 0.5, 1.0)))))
+            while reg.norm * self.h / 2.0**reg.base >= 0.5:
+                reg.base += 1
+            At = reg.A * (self.h / 2.0**reg.base)
+            term = np.eye(At.shape[0])
+            reg.powers = [term]
+            for k in range(1, 40):
+                term = term @ At / k
+                reg.powers.append(term)
+                if np.abs(term).sum(axis=0).max() < 1e-17:
+                    break
+            reg.power_norms = [float(np.abs(P).sum(axis=0).max()) for P in reg.powers]
+        L = reg.base
+        if level >= L:
+            scale = 2.0 ** (L - level)
+            out = np.zeros_like(reg.powers[0])
+            for k, (P, nk) in enumerate(zip(reg.powers, reg.power_norms)):
+                if k and nk * scale**k < 1e-17:
+                    break
+                out += P * scale**k
+            reg.levels[level] = out
+            return out
+        self._phi(reg, L)
+        for i in range(L - 1, level - 1, -1):
+            if i not in reg.levels:
                 reg.levels[i] = reg.levels[i + 1] @ reg.levels[i + 1]
         return reg.levels[level]
 
