@@ -89,6 +89,20 @@ def comparison_rows(default: DriveModel, paper_like: DriveModel, backlash: RunRe
                     f"{f_hi:.1f} Hz and {f_lo:.2f} Hz (our lowest damped eigenfrequency {low_d.im_hz:.2f} Hz)",
                     "reproduced" if ok else "different",
                     "the torque frequency and the lowest mode dominate, as in the paper; the lowest mode is ours"))
+    ev_full = backlash.event_summary()
+    r80 = run_matrix(default, "backlash", modes=PAPER["m_suitable"], t_end=float(backlash.t[-1]))
+    ev80 = r80.event_summary()
+    peak_full = abs(backlash.signal("gear_mesh_force").values).max()
+    peak80 = abs(r80.signal("gear_mesh_force").values).max()
+    same = (ev80["back_flank_contacts"], ev80["mesh_contact_losses"]) == \
+        (ev_full["back_flank_contacts"], ev_full["mesh_contact_losses"])
+    rows.append(Row("condensation m = 80 with the backlash mesh", "suitable (the paper's simulations use it)",
+                    f"{ev80['back_flank_contacts']} of {ev_full['back_flank_contacts']} back-flank contacts, "
+                    f"{ev80['mesh_contact_losses']} of {ev_full['mesh_contact_losses']} contact losses, "
+                    f"gear-force peak {100 * (peak80 / peak_full - 1):+.1f} %",
+                    "reproduced" if same and abs(peak80 / peak_full - 1) < 0.01 else "different",
+                    "error (39) of the linear model does not measure the gap dynamics: the modes that carry the "
+                    "mesh's free flight lie above m = 80; m = 100-120 reproduce the full model's events"))
     first = backlash.event_summary()["first_mesh_opening_s"]
     rows.append(Row("first opening of the gear mesh", "about 0.08 s",
                     "none" if first is None else f"{first:.4f} s", "different",

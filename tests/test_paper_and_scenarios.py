@@ -58,3 +58,13 @@ def test_paper_comparison_reproduced_rows(table):
             assert r.note, r.quantity  # every difference says why
     text = markdown(table)
     assert text.count("| reproduced |") == 10 and "| calibrated |" in text
+    assert status["condensation m = 80 with the backlash mesh"] == "different"
+
+
+def test_condensed_backlash_model_needs_more_than_80_modes():
+    """Full model vs m = 80 and m = 120 (exact propagator): the back-flank impacts need the higher modes."""
+    model = ed.paper_case()
+    full, m80, m120 = (ed.simulate(model, "matrix", modes=m).event_summary() for m in (None, 80, 120))
+    assert full["back_flank_contacts"] > 10 and m80["back_flank_contacts"] == 0
+    assert (m120["back_flank_contacts"], m120["mesh_contact_losses"]) == \
+        (full["back_flank_contacts"], full["mesh_contact_losses"])

@@ -112,7 +112,7 @@ def test_killed_process_resumes_without_loss(tmp_path):
     """SIGKILL a real sweep process mid-way; the rerun computes exactly the missing cases."""
     speeds, s0 = ["80", "160"], ["0.003", "0.006", "0.009", "0.012"]
     cmd = [sys.executable, "-m", "exudyn_drive.cli", "sweep", "--speeds-kmh", *speeds, "--s0", *s0,
-           "--t-end", "0.2", "--out", str(tmp_path), "--no-progress"]
+           "--t-end", "0.2", "--modes", "80", "--out", str(tmp_path), "--no-progress"]
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     cases_dir = tmp_path / "cases"

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .sweep import DEFAULT_MODES
+
 
 def _phase(text: str):
     if text in ("data", "default"):
@@ -59,7 +61,7 @@ def _add_simulation(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--mesh", choices=("backlash", "linear"), default="backlash")
     sp.add_argument("--solver", choices=("exact", "implicit"), default="exact")
     sp.add_argument("--modes", type=_modes, default=None, metavar="M",
-                    help="master modes of the condensed model (matrix engine; default 80); 'full' for 187 DOF "
+                    help=f"master modes of the condensed model (matrix engine; default {DEFAULT_MODES}); 'full' for 187 DOF "
                          "(the Exudyn engine always runs the full model)")
     sp.add_argument("--t-end", type=float, default=0.2, metavar="T", help="simulated time after the fault [s]")
     sp.add_argument("--rate", type=float, default=1e4, metavar="HZ", help="output rate [1/s] (default 10 kHz)")
@@ -92,7 +94,7 @@ def _check_common(args) -> None:
 
 
 def _config(args, kind: str):
-    from .sweep import SweepConfig, load_overrides
+    from .sweep import DEFAULT_MODES, SweepConfig, load_overrides
 
     overrides, name = load_overrides(args.params)
     if kind == "stability":
@@ -101,7 +103,7 @@ def _config(args, kind: str):
         raise ValueError(f"option --rate = {args.rate}: expected a positive output rate in 1/s")
     modes = args.modes  # None: not given; "full": 187 DOF
     if modes is None:
-        modes = 80 if args.engine == "matrix" else None
+        modes = DEFAULT_MODES if args.engine == "matrix" else None
     elif modes == "full":
         modes = None
     cfg = SweepConfig(kind="load", engine=args.engine, mesh=args.mesh, solver=args.solver, modes=modes,

@@ -1,7 +1,7 @@
 """Dynamic-load map: peaks of the drive's loads and the mesh events over speed x creepage x phase.
 
 Each case simulates the short circuit at (v, s0) with the given fault phase (default: the
-condensed model with 80 master modes, the exact propagator, backlash mesh, 0.2 s) and records
+condensed model with 120 master modes (sweep.DEFAULT_MODES), the exact propagator, backlash mesh, 0.2 s) and records
 the peak of |signal| and its time for the gear mesh force, the silent-block forces A, B, C, the
 bearing B1/B2 radial forces (dynamic parts), the ring-17/packet torsion, and the disc- and
 claw-clutch torques; the dynamic factor peak / |value at t = 0| for the mesh force and the

@@ -75,6 +75,13 @@ def grid(speeds_kmh: Iterable[float], s0: Iterable[float], phases: Iterable[floa
     return [Case(float(v), float(s), p) for p in phases for v in speeds_kmh for s in s0]
 
 
+# Master modes of the condensed model by default. Error (39) of the linear model is 8e-6 at
+# m = 80, but the backlash model needs more: at the paper's point m = 80 finds none of the
+# 18 back-flank contacts of the full model (10 of 15 contact losses, gear-force peak -7.6 %);
+# m = 100 finds them (peaks within 0.6 %), m = 120 matches the full model's events.
+DEFAULT_MODES = 120
+
+
 @dataclass(frozen=True)
 class SweepConfig:
     """What every case computes. ``overrides``: a parsed parameter file (nested dict, as in TOML)."""
@@ -83,7 +90,7 @@ class SweepConfig:
     engine: str = "matrix"
     mesh: str = "backlash"
     solver: str = "exact"
-    modes: int | None = 80
+    modes: int | None = DEFAULT_MODES
     t_end: float = 0.2
     h: float = 1e-4
     overrides: dict | None = None
