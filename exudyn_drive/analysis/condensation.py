@@ -6,6 +6,8 @@ the modal projection V^T c_G of the mesh vector.
 """
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 import scipy.linalg as sl
 
@@ -13,12 +15,23 @@ from ..drive import dofs
 from ..drive.model import DriveModel
 
 
+_MODES_CACHE: dict[bytes, np.ndarray] = {}
+
+
 def master_modes(model: DriveModel, m: int) -> np.ndarray:
-    """^mV of eq. (36): the m lowest modes of eq. (37), with V^T M V = E."""
+    """^mV of eq. (36): the m lowest modes of eq. (37), with V^T M V = E.
+
+    K and M do not depend on the operating point (the creep enters B only), so the modes of
+    one drive are computed once and reused by every run of a sweep in the process.
+    """
     if not 1 <= m <= dofs.N_DOF:
         raise ValueError(f"modes m = {m}: expected 1 <= m <= {dofs.N_DOF}")
-    _, V = sl.eigh(model.K, model.M, subset_by_index=[0, m - 1])
-    return V
+    key = hashlib.sha1(model.K.tobytes() + model.M.tobytes()).digest()
+    if key not in _MODES_CACHE:
+        if len(_MODES_CACHE) > 32:
+            _MODES_CACHE.clear()
+        _MODES_CACHE[key] = sl.eigh(model.K, model.M)[1]  # all modes: faster than a subset here
+    return _MODES_CACHE[key][:, :m].copy()
 
 
 def error_39(q: np.ndarray, q_m: np.ndarray, floor: float = 1e-3) -> dict[str, float]:

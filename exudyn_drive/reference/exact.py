@@ -33,6 +33,7 @@ from .trajectory import MeshEvent, Trajectory
 
 MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s
 HERMITE_SAMPLES = np.linspace(0.0, 1.0, 9)[1:-1]
+HERMITE_SAMPLES_PY = tuple(float(x) for x in HERMITE_SAMPLES)
 
 
 def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> float:
@@ -147,14 +148,16 @@ class ExactPropagator:
         r1 = self.system.regime_of(d1)
         if r1 != r:
             return True, r1
-        v0, v1 = (self.ell_dot @ Z0) * tau, (self.ell_dot @ Z1) * tau
-        th = HERMITE_SAMPLES
-        h00, h10 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th
-        h01, h11 = -2 * th**3 + 3 * th**2, th**3 - th**2
-        dh = h00 * d0 + h10 * v0 + h01 * d1 + h11 * v1
+        v0, v1 = float(self.ell_dot @ Z0) * tau, float(self.ell_dot @ Z1) * tau
+        d0, d1 = float(d0), float(d1)
         u = self.system.u_G
-        inside = {CONTACT: dh >= 0.0, GAP: (dh < 0.0) & (dh >= -u)}.get(r, dh < -u)
-        return not bool(np.all(inside)), r1
+        lo, hi = {CONTACT: (0.0, np.inf), GAP: (-u, 0.0)}.get(r, (-np.inf, -u))
+        for th in HERMITE_SAMPLES_PY:  # plain floats: this runs every step
+            dh = (2 * th**3 - 3 * th**2 + 1) * d0 + (th**3 - 2 * th**2 + th) * v0 + \
+                (-2 * th**3 + 3 * th**2) * d1 + (th**3 - th**2) * v1
+            if not (lo <= dh < hi if r == GAP else (dh >= lo if r == CONTACT else dh < hi)):
+                return True, r1
+        return False, r1
 
     def _advance(self, Z: np.ndarray, r: int, level: int, t0: float, events: list) -> tuple[np.ndarray, int]:
         reg = self._regime(r)
