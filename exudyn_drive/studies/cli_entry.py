@@ -182,6 +182,14 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
     return _finish(rep, [rep.csv_path, *paths])
 
 
+def _add_map_grid(sp, speeds_kmh, s0_range_default: str) -> None:
+    """The speed x creepage grid options of the two maps."""
+    sp.add_argument("--speeds-kmh", type=float, nargs="+", default=list(speeds_kmh), metavar="V")
+    sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages (default: --s0-range)")
+    sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
+                    help=f"N log-spaced creepages (default {s0_range_default})")
+
+
 def add_commands(subparsers) -> None:
     """Add ``sweep``, ``stability-map`` and ``load-map`` to the ``exudyn-drive`` subparsers."""
     from .loadmap import DEFAULT_SPEEDS_KMH
@@ -200,10 +208,7 @@ def add_commands(subparsers) -> None:
                                description="Dynamic-load map: peaks of the mesh force, silent-block, bearing, "
                                            "ring-torsion and clutch loads, mesh openings and impacts; CSV, worst "
                                            "cases, heat maps.")
-    sp.add_argument("--speeds-kmh", type=float, nargs="+", default=list(DEFAULT_SPEEDS_KMH), metavar="V")
-    sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages (default: --s0-range)")
-    sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
-                    help="N log-spaced creepages (default 0.002 0.05 20)")
+    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, "0.002 0.05 20")
     _add_simulation(sp)
     _add_execution(sp, "out/load_map")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat maps")
@@ -213,10 +218,7 @@ def add_commands(subparsers) -> None:
                                description="Stability map of eq. (27): largest real part (rolling angle "
                                            "excluded), least damped oscillatory mode, adhesion maximum; CSV and "
                                            "heat map.")
-    sp.add_argument("--speeds-kmh", type=float, nargs="+", default=list(DEFAULT_SPEEDS_KMH), metavar="V")
-    sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages (default: --s0-range)")
-    sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
-                    help="N log-spaced creepages (default 0.002 0.1 40)")
+    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, "0.002 0.1 40")
     _add_execution(sp, "out/stability_map")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat map")
     sp.set_defaults(func=cmd_stability_map)
