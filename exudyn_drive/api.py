@@ -28,7 +28,8 @@ def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", 
 
 
 def paper_case(params=None, **changes) -> DriveModel:
-    """The paper's operating point (s0 = 0.005, 200 km/h, N0 = 1e5 N) on the default data or ``params``."""
+    """The drive at the operating point of its data (the default data: the paper's s0 = 0.005, 200 km/h,
+    N0 = 1e5 N); ``changes`` are passed to `DriveModel.build` (s0, speed [m/s], phase)."""
     params = params or load_parameters()
     return DriveModel.build(params, **changes)
 

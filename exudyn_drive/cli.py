@@ -87,6 +87,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UserError(f"option --modes = {args.modes}: expected 1 <= M <= 187")
     if args.cb_modes < 0:
         raise UserError(f"option --cb-modes = {args.cb_modes}: expected a number of modes >= 0")
+    if args.engine == "matrix":
+        for opt, val, default in (("--creep", args.creep, "linear"), ("--mesh-law", args.mesh_law, "symbolic"),
+                                  ("--bodies", args.bodies, "full")):
+            if val != default:
+                raise UserError(f"option {opt} = {val}: only the Exudyn engine has it (--engine exudyn)")
+    elif args.solver != "exact":
+        raise UserError(f"option --solver = {args.solver}: only the matrix engine has it (--engine matrix)")
     if args.engine == "exudyn" and args.modes is not None:
         raise UserError("option --modes: the condensed model runs on the matrix engine (--engine matrix)")
     out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after
@@ -228,6 +235,19 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _raised_by_our_checks(e: BaseException) -> bool:
+    """A ValueError raised by this package's own input checks (not by numpy, scipy, ... inside)."""
+    tb = e.__traceback__
+    last = None
+    while tb is not None:
+        last = tb
+        tb = tb.tb_next
+    return last is not None and Path(last.tb_frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE_DIR)
+
+
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -241,7 +261,8 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 130
     except (ParameterError, UserError, OutputError, ValueError) as e:
-        if getattr(args, "debug", False):
+        if getattr(args, "debug", False) or (type(e) is not ParameterError and isinstance(e, ValueError)
+                                             and not _raised_by_our_checks(e)):
             raise
         for line in str(e).splitlines():
             print(f"exudyn-drive: error: {line}", file=sys.stderr)

@@ -95,6 +95,7 @@ class RunResult:
             "operating_point": {"s0": m.s0, "speed_kmh": m.speed * 3.6, "N0": m.params.operating_point.N0},
             "parameters": m.params.meta.name,
             "engine": self.engine, "solver": self.solver, "mesh": self.mesh, "modes": self.modes,
+            "creep": self.info.get("creep", "linear"),
             "t_end_s": float(self.t[-1]), "samples": int(self.t.size),
             "complete": self.complete, "message": self.message,
             **self.event_summary(),
@@ -111,7 +112,8 @@ class RunResult:
         from .analysis.energy import energy_balance
 
         stats = {k: v for k, v in self.info.items() if isinstance(v, (int, float, str, bool))}
-        return {**energy_balance(self.model, self.t, self.q, self.qd, self.mesh == "backlash"),
+        law = self.model.law if self.info.get("creep") == "nonlinear" else None
+        return {**energy_balance(self.model, self.t, self.q, self.qd, self.mesh == "backlash", law),
                 "energy_balance_quadrature": "Simpson on the output grid", "solver_statistics": stats}
 
     def to_pandas(self):
@@ -197,7 +199,10 @@ def atomic_path(path: Path):
 
 def _write_atomic(path: Path, text: str) -> Path:
     with atomic_path(path) as tmp:
-        tmp.write_text(text)
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())  # on disk before the rename makes it visible
     return path
 
 

@@ -20,8 +20,11 @@ def test_damped_eigenvalues_agree_with_a_generalized_eigensolve(model):
     n = 187
     Z, I = np.zeros((n, n)), np.eye(n)
     lam = sl.eig(np.block([[Z, I], [-model.K, -model.B]]), np.block([[I, Z], [Z, model.M]]), right=False)
-    lam = lam[lam.imag > 1e-6]
+    lam = lam[lam.imag > 1e-9 * np.abs(lam)]  # oscillatory pairs (a real one may carry round-off in Im)
     ours = np.array([m.eigenvalue for m in damped_modes(model) if m.oscillatory])
+    assert len(ours) == len(lam)  # the same number of oscillatory pairs: none missed, none extra
+    for l in lam[np.argsort(np.abs(lam))][:40]:  # and the reverse direction
+        assert np.min(np.abs(ours - l)) < 3e-6 * abs(l)
     for l in ours[:40]:
         # the pencil route is itself only good to about 1e-6 here: eigenvalues span 1 to 3e6 1/s
         assert np.min(np.abs(lam - l)) < 3e-6 * abs(l)

@@ -160,3 +160,13 @@ def test_validate_command_passes_on_the_falling_branch_and_writes_its_report(tmp
     assert {"quantity", "max_rel_diff", "tolerance", "pass"} <= set(rep["checks"][0])
     assert rep["inventory"]["ObjectGenericODE2"] >= 3 and any("Load" in k for k in rep["inventory"])
     assert (out / "report.md").exists() and list((out / "figures").glob("*.png"))
+
+
+def test_energy_balance_holds_with_the_nonlinear_creep_law(model):
+    """The creep forces enter the input work as they act (full mu(s, v)), not as their linearization."""
+    from exudyn_drive.multibody.solve import run_exudyn
+
+    for creep in ("linear", "nonlinear"):
+        r = run_exudyn(model, mesh="linear", t_end=0.02, creep=creep)
+        assert r.summary()["creep"] == creep
+        assert r.diagnostics()["energy_balance_residual"] < 1e-4, creep

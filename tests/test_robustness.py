@@ -27,6 +27,11 @@ BAD_OPTIONS = [
     (["run", "--modes", "0"], "option --modes = 0: expected 1 <= M <= 187"),
     (["run", "--modes", "500"], "option --modes = 500: expected 1 <= M <= 187"),
     (["modes", "--params", "/nonexistent/drive.toml"], "parameter file '/nonexistent/drive.toml': not found"),
+    (["run", "--engine", "matrix", "--creep", "nonlinear"], "option --creep = nonlinear: only the Exudyn engine has it"),
+    (["run", "--engine", "matrix", "--bodies", "craig_bampton"], "option --bodies = craig_bampton: only the Exudyn engine"),
+    (["run", "--engine", "exudyn", "--solver", "implicit"], "option --solver = implicit: only the matrix engine has it"),
+    (["run", "--cb-modes", "-1"], "option --cb-modes = -1: expected a number of modes >= 0"),
+    (["run", "--h", "1e-3"], "option --h = 0.001: expected a time step in s, positive and at most the output interval"),
 ]
 
 
@@ -48,6 +53,18 @@ def test_user_error_never_prints_a_traceback_but_debug_does(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     r = subprocess.run(cmd + ["--debug"], capture_output=True, text=True)
     assert r.returncode != 0 and "Traceback" in r.stderr
+
+
+def test_an_internal_value_error_is_not_disguised_as_a_user_error(monkeypatch):
+    """Only the package's own input checks become one-line errors; a ValueError from inside numpy propagates."""
+    import exudyn_drive.cli as cli
+
+    def shape_bug(args):
+        np.zeros(3).reshape(2, 2)
+
+    monkeypatch.setattr(cli, "cmd_params", shape_bug)
+    with pytest.raises(ValueError):
+        cli.main(["params"])
 
 
 def test_falling_branch_is_warned_about_not_refused(capsys):

@@ -37,9 +37,9 @@ def master_modes(model: DriveModel, m: int) -> np.ndarray:
 def error_39(q: np.ndarray, q_m: np.ndarray, floor: float = 1e-3) -> dict[str, float]:
     """Average relative error Delta_{m,J} of eq. (39) between the full q and condensed q_m (n x J).
 
-    ``paper``: eq. (39) as printed, 1/(nJ) sum |q_i(t_j) - q_i^m(t_j)| / |q_i(t_j)|, summed over
-    the samples where |q_i(t_j)| exceeds ``floor`` times the peak of |q_i| (the printed form
-    divides by zero at every zero crossing of an oscillating coordinate).
+    ``paper``: eq. (39) as printed, the mean of |q_i(t_j) - q_i^m(t_j)| / |q_i(t_j)| over the samples
+    where |q_i(t_j)| exceeds ``floor`` times the peak of |q_i| (so divided by their number rather
+    than nJ: the printed form divides by zero at every zero crossing of an oscillating coordinate).
     ``peak``: the same sum with |q_i(t_j)| replaced by max_j |q_i(t_j)|, defined everywhere.
     """
     diff = np.abs(q - q_m)

@@ -1,7 +1,8 @@
 """Energy balance of a run: E(t) - E(0) = input work - dissipated energy (a diagnostic).
 
 E = 1/2 q'^T M q' + 1/2 q^T K q + U(delta), U the potential of the backlash correction of
-eq. (29); input work = integral of (f_M(t) + f_0) . q'; dissipation = integral of q'^T B q'.
+eq. (29); input work = integral of (f_M(t) + f_creep) . q'; dissipation = integral of
+q'^T (B - B_ad) q' (structure, couplings, mesh).
 The integrals use Simpson's rule on the output grid, so the residual also measures how well
 the output rate resolves the motion (about 1e-7 with the linear mesh and 1e-4 with the
 backlash mesh at 10 kHz on the default data, 5e-8 at 100 kHz).
@@ -11,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import cumulative_simpson
 
+from ..drive import dofs
+from ..drive.creep import AdhesionLaw
 from ..drive.model import DriveModel
 
 
@@ -20,15 +23,27 @@ def mesh_potential(delta: np.ndarray, k_G: float, u_G: float) -> np.ndarray:
     return np.where(d >= 0, 0.0, np.where(d >= -u_G, -0.5 * k_G * d**2, -0.5 * k_G * u_G**2 + k_G * u_G * (d + u_G)))
 
 
-def energy_balance(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, backlash: bool) -> dict:
-    """Relative residual of the energy balance and its terms at the end of the run."""
+def energy_balance(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, backlash: bool,
+                   law: AdhesionLaw | None = None) -> dict:
+    """Relative residual of the energy balance and its terms at the end of the run.
+
+    The creep forces count as external: their power f_creep . q' enters the input work, with
+    the linearized law (eq. 22, ``law`` None) or the full mu(s, v) of eq. (18) (``law`` given);
+    the dissipation is that of the structure, couplings and mesh, q'^T (B - B_ad) q'.
+    """
     if t.size < 3:
         return {"energy_balance_residual": None}
     E = 0.5 * np.einsum("it,ij,jt->t", qd, model.M, qd) + 0.5 * np.einsum("it,ij,jt->t", q, model.K, q)
     if backlash:
         E = E + mesh_potential(model.mesh.c_G @ q, model.mesh.k_G, model.mesh.u_G)
-    W = cumulative_simpson(np.einsum("it,it->t", model.load(t), qd), x=t, initial=0.0)
-    D = cumulative_simpson(np.einsum("it,ij,jt->t", qd, model.B, qd), x=t, initial=0.0)
+    power = model.torque(t) * (model.torque_shape @ qd)
+    for ct in model.contacts:
+        s = dofs.node_start(ct.node)
+        f = ct.forces(qd[s:s + 6], law)
+        f[1] = 0.0  # the wheel load N0 is balanced by the vehicle weight (MODEL.md sect. 5)
+        power = power + np.einsum("it,it->t", f, qd[s:s + 6])
+    W = cumulative_simpson(power, x=t, initial=0.0)
+    D = cumulative_simpson(np.einsum("it,ij,jt->t", qd, model.B - model.B_ad, qd), x=t, initial=0.0)
     scale = max(np.abs(W).max(), np.abs(D).max(), np.ptp(E), 1e-300)
     res = (E - E[0]) - (W - D)
     return {"energy_balance_residual": float(np.abs(res).max() / scale),

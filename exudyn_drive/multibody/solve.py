@@ -110,12 +110,12 @@ def simulation_settings(t_end: float, h: float, output_step: float, spectral_rad
 class _EventTracker:
     """Mesh regime after every step (post-step user function): event times to a fraction of h."""
 
-    def __init__(self, drive: ExudynDrive):
+    def __init__(self, drive: ExudynDrive, q0: np.ndarray | None = None):
         m = drive.model
         self.c = drive.R.T @ m.mesh.c_G  # delta = c^T R q_exu (zero on auxiliaries)
         self.mesh = m.mesh
         self.events: list[MeshEvent] = []
-        self.t_prev, self.d_prev = 0.0, float(m.mesh.c_G @ m.static_state)
+        self.t_prev, self.d_prev = 0.0, float(m.mesh.c_G @ (m.static_state if q0 is None else q0))
         self.r_prev = int(m.mesh.regime(self.d_prev))
 
     def __call__(self, mbs, t):
@@ -225,7 +225,7 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     sim = simulation_settings(t_end, h, output_step, spectral_radius, sparse)
     tracker = None
     if track_events and mesh == "backlash":
-        tracker = _EventTracker(drive)
+        tracker = _EventTracker(drive, q0)
         drive.mbs.SetPostStepUserFunction(tracker)
     buf = io.StringIO()
     message, ok = "", True

@@ -68,8 +68,10 @@ def linearization_checks(model: DriveModel) -> tuple[list[dict], dict]:
     rows, cols = linear_sum_assignment(cost)
     rel = cost[rows, cols]
     worst = int(np.argmax(rel))
+    complete_match = len(rows) == len(a) == len(b)  # every eigenvalue of each side has its partner
     checks.append(_check("damped eigenvalues (Exudyn ComputeODE2Eigenvalues vs damped_modes), matched, "
-                         "|diff| / |lambda|", rel.max(), TOL_EIG, matched=int(len(rows)), of=int(len(a)),
+                         "|diff| / |lambda|", rel.max() if complete_match else np.inf, TOL_EIG,
+                         matched=int(len(rows)), of=int(len(a)), exudyn=int(len(b)),
                          worst_eigenvalue=[float(a[rows[worst]].real), float(a[rows[worst]].imag)]))
     n_rig = int(rig_m.sum())
     checks.append(_check(f"rigid-body mode: |lambda| of Exudyn's {int(rig_e.sum())} (matrix model: {n_rig}) "

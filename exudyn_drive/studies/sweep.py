@@ -292,20 +292,10 @@ def read_case(path: Path, spec: dict | None = None) -> dict | None:
 
 
 def write_case(path: Path, record: dict) -> Path:
-    """Write the case JSON to a temporary file in the same folder and rename it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(record, f, indent=1, default=str)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    """Write the case JSON through a temporary file in the same folder (results.atomic_path)."""
+    from ..results import _write_atomic
+
+    return _write_atomic(path, json.dumps(record, indent=1, default=str))
 
 
 def write_csv(path: Path, rows: list[dict]) -> Path:
@@ -319,12 +309,9 @@ def write_csv(path: Path, rows: list[dict]) -> Path:
     for r in rows:
         w.writerow(["" if r.get(k) is None else (format(r[k], ".12g") if isinstance(r[k], float) else r[k])
                     for k in keys])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(buf.getvalue())
-    os.replace(tmp, path)
-    return path
+    from ..results import _write_atomic
+
+    return _write_atomic(path, buf.getvalue())
 
 
 def read_csv(path: Path) -> list[dict]:
