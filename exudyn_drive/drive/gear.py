@@ -22,6 +22,25 @@ CONTACT, GAP, BACK_FLANK = 0, 1, 2
 REGIME_NAMES = {CONTACT: "contact", GAP: "gap", BACK_FLANK: "back_flank"}
 
 
+def regime_of(delta: float, u_G: float) -> int:
+    """The mesh regime of a total deformation delta (eq. 29 in total coordinates), scalar and fast."""
+    if delta >= 0.0:
+        return CONTACT
+    return GAP if delta >= -u_G else BACK_FLANK
+
+
+def correction_of(delta: float, k_G: float, u_G: float) -> float:
+    """Delta F(delta) of eq. (29) in total coordinates: F(delta) - k_G delta, scalar."""
+    if delta >= 0.0:
+        return 0.0
+    return -k_G * delta if delta >= -u_G else k_G * u_G
+
+
+def tangent_of(delta: float, k_G: float, u_G: float) -> float:
+    """d F / d delta of the mesh spring: 0 in the gap, k_G on either flank."""
+    return 0.0 if regime_of(delta, u_G) == GAP else k_G
+
+
 def normal_vector(alpha: float, beta: float) -> np.ndarray:
     """e_n in (xi, eta, zeta), eq. (12)."""
     return np.array([np.cos(alpha) * np.cos(beta), np.sin(alpha), np.cos(alpha) * np.sin(beta)])

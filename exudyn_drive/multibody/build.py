@@ -97,6 +97,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..drive import dofs
+from ..drive.gear import tangent_of
 from ..drive.geometry import GROUND
 from ..drive.model import DriveModel
 
@@ -509,7 +510,7 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
 
         def mesh_jacobian(mbs_, t, itemNumber, q, q_t, fODE2, fODE2_t):
             delta = float(c13 @ q)
-            k_r = 0.0 if -uG <= delta < 0.0 else kG
+            k_r = tangent_of(delta, kG, uG)
             return (fODE2 * k_r) * outer
 
         generic("gear_mesh", mesh_nodes, D=gm.b_G * outer, force_uf=mesh_force, jac_uf=mesh_jacobian)

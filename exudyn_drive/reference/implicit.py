@@ -18,7 +18,7 @@ import scipy.linalg
 import scipy.sparse
 from scipy.linalg.lapack import dgetrs
 
-from ..drive.gear import BACK_FLANK, CONTACT, GAP
+from ..drive.gear import CONTACT, GAP, correction_of, regime_of
 from .system import PiecewiseLinearSystem
 from .trajectory import MeshEvent, Trajectory
 
@@ -179,14 +179,10 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     torque = _torque_samples(system.torque, t_grid)
 
     def regime(d: float) -> int:
-        if not backlash or d >= 0.0:
-            return CONTACT
-        return GAP if d >= -u_G else BACK_FLANK
+        return regime_of(d, u_G) if backlash else CONTACT
 
     def mesh_force(d: float) -> float:
-        if not backlash or d >= 0.0:
-            return 0.0
-        return -k_G * d if d >= -u_G else k_G * u_G
+        return correction_of(d, k_G, u_G) if backlash else 0.0
 
     if backlash:
         p = solve_neg(c) * (-1.0 / a1)  # S_0^{-1} c

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..drive.excitation import ShortCircuitTorque
-from ..drive.gear import BACK_FLANK, CONTACT, GAP
+from ..drive.gear import BACK_FLANK, CONTACT, GAP, correction_of, regime_of
 from ..drive.model import DriveModel, static_state
 
 MESH_MODELS = ("backlash", "linear")
@@ -70,9 +70,7 @@ class PiecewiseLinearSystem:
         return self.M.shape[0]
 
     def regime_of(self, delta: float) -> int:
-        if not self.backlash or delta >= 0.0:
-            return CONTACT
-        return GAP if delta >= -self.u_G else BACK_FLANK
+        return regime_of(delta, self.u_G) if self.backlash else CONTACT
 
     def regime_matrices(self, regime: int) -> tuple[np.ndarray, np.ndarray]:
         """(K_r, f_r): the stiffness and constant load of one mesh regime."""
@@ -89,7 +87,7 @@ class PiecewiseLinearSystem:
         d = np.asarray(delta, dtype=float)
         if not self.backlash:
             return np.zeros_like(d)
-        return np.where(d >= 0, 0.0, np.where(d >= -self.u_G, -self.k_G * d, self.k_G * self.u_G))
+        return np.vectorize(lambda x: correction_of(x, self.k_G, self.u_G), otypes=[float])(d)
 
     def rhs_load(self, t: float | np.ndarray) -> np.ndarray:
         """f_c + s M(t) for t >= 0."""
