@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .analysis.modes import damped_modes, undamped_modes  # noqa: E402
+from .analysis.modes import undamped_modes  # noqa: E402
 from .drive import dofs  # noqa: E402
 from .drive.creep import adhesion_law  # noqa: E402
 from .drive.model import DriveModel  # noqa: E402
@@ -81,13 +81,31 @@ def spectrum_figure(run: RunResult, path: Path, signal: str = "gear_mesh_force",
     a2.semilogy(f, np.maximum(X, 1e-12 * X.max()), lw=0.8, label="amplitude spectrum (Hann window)")
     fmax = min(f[-1], 600.0)
     a2.axvline(run.model.torque.Omega / (2 * np.pi), color="tab:red", lw=1.0, label="torque frequency")
-    osc = [m for m in damped_modes(run.model) if m.oscillatory and m.im_hz < fmax][:n_modes]
-    for k, m in enumerate(osc):
-        a2.axvline(m.im_hz, color="k", lw=0.5, ls=":", label="damped eigenfrequencies" if k == 0 else None)
+    carriers = mesh_modes(run.model, fmax, n_modes)
+    top = max((sh for _, sh in carriers), default=1.0)
+    for k, (f_k, share) in enumerate(carriers):
+        a2.axvline(f_k, color="k", lw=0.5 + 2.5 * share / top, ls=":", alpha=0.8,
+                   label="eigenfrequencies that carry the mesh (line width: share)" if k == 0 else None)
+        a2.text(f_k, 1.02, f"{f_k:.0f}", transform=a2.get_xaxis_transform(), fontsize=6, ha="center")
     a2.set(xlim=(0, fmax), xlabel="frequency f [Hz]", ylabel=f"amplitude [{s.unit}]")
     a2.grid(alpha=0.3, which="both")
     a2.legend(fontsize=8)
     return _finish(fig, path)
+
+
+def mesh_modes(model: DriveModel, fmax: float, n: int) -> list[tuple[float, float]]:
+    """(frequency [Hz], share) of the undamped modes below fmax that carry most of the mesh.
+
+    Share: the mode's part of the static mesh compliance, (c_G . v_k)^2 / omega_k^2 over the sum,
+    i.e. how much of a quasi-static mesh load it takes up.
+    """
+    und = undamped_modes(model)
+    f = und.frequencies_hz
+    c = und.shapes.T @ model.mesh.c_G
+    w = np.where(f > 1e-3, (c / np.maximum(2 * np.pi * f, 1e-9)) ** 2, 0.0)
+    share = w / w.sum()
+    idx = [i for i in np.argsort(-share) if 0.5 < f[i] < fmax][:n]
+    return [(float(f[i]), float(share[i])) for i in sorted(idx, key=lambda i: f[i])]
 
 
 def _body_lines(model: DriveModel):
