@@ -14,9 +14,9 @@ Regime changes (delta = c^T y crossing 0 or -u_G) are located by dyadic bisectio
 step: a step h is split into halves h / 2^j only where delta changes regime (or a cubic
 Hermite interpolant of delta says it might inside), down to h / 2^MAX_LEVEL (1e-10 s for
 h = 1e-4 s); the event time is the root of the cubic Hermite interpolant of delta inside that
-last interval (its error is of order (omega tau)^4 tau, far below 1e-16 s). The regime switches
-at the end of that interval; the force law is continuous there, so the state error this
-leaves is of order k_G |delta'| tau^2 / m (below 1e-13 of the state here).
+last interval (its error is of order (omega tau)^4 tau, far below 1e-16 s), and the state is
+carried across the root exactly: the old regime's Taylor series of the action up to the root,
+the new regime's after it.
 Transition matrices are computed once per regime and level and cached.
 """
 from __future__ import annotations
@@ -34,6 +34,17 @@ from .trajectory import MeshEvent, Trajectory
 MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s
 HERMITE_SAMPLES = np.linspace(0.0, 1.0, 9)[1:-1]
 HERMITE_SAMPLES_PY = tuple(float(x) for x in HERMITE_SAMPLES)
+
+
+def _taylor_action(A: np.ndarray, tau: float, Z: np.ndarray) -> np.ndarray:
+    """expm(A tau) Z by the Taylor series of the action, for the tiny tau of the finest level."""
+    out, term = Z.copy(), Z
+    for k in range(1, 30):
+        term = (A @ term) * (tau / k)
+        out = out + term
+        if np.abs(term).max() <= 1e-17 * np.abs(out).max():
+            break
+    return out
 
 
 def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> float:
@@ -167,12 +178,15 @@ class ExactPropagator:
         if not split:
             return Z1, r
         if level >= MAX_LEVEL:
-            if r1 != r:
-                thr = 0.0 if GAP in (r, r1) and CONTACT in (r, r1) else -self.system.u_G
-                frac = _hermite_root(self.ell @ Z, (self.ell_dot @ Z) * tau, self.ell @ Z1,
-                                     (self.ell_dot @ Z1) * tau, thr)
-                events.append(MeshEvent(t0 + frac * tau, r, r1))
-            return Z1, r1
+            if r1 == r:  # a crossing and return inside 1e-10 s: a graze, below resolution
+                return Z1, r
+            thr = 0.0 if GAP in (r, r1) and CONTACT in (r, r1) else -self.system.u_G
+            frac = _hermite_root(self.ell @ Z, (self.ell_dot @ Z) * tau, self.ell @ Z1,
+                                 (self.ell_dot @ Z1) * tau, thr)
+            events.append(MeshEvent(t0 + frac * tau, r, r1))
+            # switch at the root itself: old regime up to it, new regime after it
+            Zr = _taylor_action(reg.A, frac * tau, Z)
+            return _taylor_action(self._regime(r1).A, (1.0 - frac) * tau, Zr), r1
         Zh, rh = self._advance(Z, r, level + 1, t0, events)
         return self._advance(Zh, rh, level + 1, t0 + 0.5 * tau, events)
 
