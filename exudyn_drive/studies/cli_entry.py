@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .loadmap import DEFAULT_S0_RANGE as LOAD_MAP_S0_RANGE
+from .stability import DEFAULT_S0_RANGE as STABILITY_MAP_S0_RANGE
 from .sweep import DEFAULT_MODES
 
 
@@ -148,7 +150,7 @@ def cmd_load_map(args: argparse.Namespace) -> int:
     from .loadmap import load_map
 
     _check_common(args)
-    s0 = _s0_values(args, (0.002, 0.05, 20))
+    s0 = _s0_values(args, LOAD_MAP_S0_RANGE)
     cfg = _config(args, "load")
     print(f"load map: {len(args.speeds_kmh)} speeds x {len(s0)} creepages x {len(args.phase)} phases; "
           f"{_describe(cfg)}", flush=True)
@@ -162,7 +164,7 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
     from .stability import stability_map
 
     _check_common(args)
-    s0 = _s0_values(args, (0.002, 0.1, 40))
+    s0 = _s0_values(args, STABILITY_MAP_S0_RANGE)
     cfg = _config(args, "stability")
     print(f"stability map: {len(args.speeds_kmh)} speeds x {len(s0)} creepages, damped eigenvalues of the "
           f"187-DOF model ({cfg.params_name} data)", flush=True)
@@ -182,12 +184,12 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
     return _finish(rep, [rep.csv_path, *paths])
 
 
-def _add_map_grid(sp, speeds_kmh, s0_range_default: str) -> None:
+def _add_map_grid(sp, speeds_kmh, s0_range_default: tuple[float, float, int]) -> None:
     """The speed x creepage grid options of the two maps."""
     sp.add_argument("--speeds-kmh", type=float, nargs="+", default=list(speeds_kmh), metavar="V")
     sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages (default: --s0-range)")
     sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
-                    help=f"N log-spaced creepages (default {s0_range_default})")
+                    help="N log-spaced creepages (default {:g} {:g} {:d})".format(*s0_range_default))
 
 
 def add_commands(subparsers) -> None:
@@ -208,7 +210,7 @@ def add_commands(subparsers) -> None:
                                description="Dynamic-load map: peaks of the mesh force, silent-block, bearing, "
                                            "ring-torsion and clutch loads, mesh openings and impacts; CSV, worst "
                                            "cases, heat maps.")
-    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, "0.002 0.05 20")
+    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, LOAD_MAP_S0_RANGE)
     _add_simulation(sp)
     _add_execution(sp, "out/load_map")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat maps")
@@ -218,7 +220,7 @@ def add_commands(subparsers) -> None:
                                description="Stability map of eq. (27): largest real part (rolling angle "
                                            "excluded), least damped oscillatory mode, adhesion maximum; CSV and "
                                            "heat map.")
-    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, "0.002 0.1 40")
+    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, STABILITY_MAP_S0_RANGE)
     _add_execution(sp, "out/stability_map")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat map")
     sp.set_defaults(func=cmd_stability_map)

@@ -21,7 +21,8 @@ from .stability import adhesion_maximum_curve, grid_of, heatmap
 from .sweep import Case, SweepConfig, SweepReport, _parameters, grid, run_sweep, write_csv
 
 DEFAULT_SPEEDS_KMH = (40.0, 80.0, 120.0, 160.0, 200.0)
-DEFAULT_S0 = tuple(float(x) for x in np.geomspace(0.002, 0.05, 20))
+DEFAULT_S0_RANGE = (0.002, 0.05, 20)  # MIN, MAX, N of the log-spaced creepages
+DEFAULT_S0 = tuple(float(x) for x in np.geomspace(*DEFAULT_S0_RANGE))
 
 # (signal, unit, title, is a total quantity: report the dynamic factor too)
 QUANTITIES = (

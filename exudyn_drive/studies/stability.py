@@ -46,7 +46,8 @@ from ..drive.model import DriveModel
 from .sweep import Case, SweepConfig, SweepReport, _parameters, grid, read_csv, run_sweep, write_csv
 
 DEFAULT_SPEEDS_KMH = (40.0, 80.0, 120.0, 160.0, 200.0)
-DEFAULT_S0 = tuple(float(x) for x in np.geomspace(0.002, 0.1, 40))
+DEFAULT_S0_RANGE = (0.002, 0.1, 40)  # MIN, MAX, N of the log-spaced creepages
+DEFAULT_S0 = tuple(float(x) for x in np.geomspace(*DEFAULT_S0_RANGE))
 
 
 def eigen_summary(model: DriveModel) -> dict:
