@@ -422,22 +422,21 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
         generic(f"mass_{cm.name}", [node], M=M)
 
     # ---- markers ----
-    def marker_rigid(node, point, F):
-        """Rigid marker at ``point`` on ``node`` with the frame F (rows = principal axes in S)."""
+    def _marker(node, point, body_marker, node_marker):
+        """A marker at ``point``: on the ground or a rigid body with a local offset, else at the node."""
         if node == GROUND:
-            return mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=ground, localPosition=list(map(float, point))))
+            return mbs.AddMarker(body_marker(bodyNumber=ground, localPosition=list(map(float, point))))
         if node in rigid_of:
-            return mbs.AddMarker(eii.MarkerBodyRigid(
-                bodyNumber=rigid_of[node], localPosition=list(map(float, np.asarray(point) - geom.positions[node]))))
-        return mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=nodes[node]))
+            offset = np.asarray(point) - geom.positions[node]
+            return mbs.AddMarker(body_marker(bodyNumber=rigid_of[node], localPosition=list(map(float, offset))))
+        return mbs.AddMarker(node_marker(nodeNumber=nodes[node]))
+
+    def marker_rigid(node, point):
+        """Rigid marker at ``point`` on ``node`` (the principal frame is the connector's rotationMarker)."""
+        return _marker(node, point, eii.MarkerBodyRigid, eii.MarkerNodeRigid)
 
     def marker_position(node, point):
-        if node == GROUND:
-            return mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(map(float, point))))
-        if node in rigid_of:
-            return mbs.AddMarker(eii.MarkerBodyPosition(
-                bodyNumber=rigid_of[node], localPosition=list(map(float, np.asarray(point) - geom.positions[node]))))
-        return mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=nodes[node]))
+        return _marker(node, point, eii.MarkerBodyPosition, eii.MarkerNodePosition)
 
     def at_point(node, point):
         """Can ``node`` carry a marker exactly at ``point``?"""
@@ -476,7 +475,7 @@ def build_exudyn(model: DriveModel, mesh: str = "backlash", mesh_law: str = "sym
         elif both:
             # marker 0 defines the frame: the stator (or ground) side, whose axes the principal frame is fixed to
             first, second = (bn, a) if (bn in rigid_of or bn == GROUND) else (a, bn)
-            m0, m1 = marker_rigid(first, p, F), marker_rigid(second, p, F)
+            m0, m1 = marker_rigid(first, p), marker_rigid(second, p)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", DeprecationWarning)
                 add_object(c.name, eii.ObjectConnectorRigidBodySpringDamper(
