@@ -104,9 +104,9 @@ def format_table(result: dict) -> str:
 
 
 def write_json(result: dict, path: Path) -> None:
-    from .results import _write_atomic
+    from .files import write_atomic
 
     flat = {k: {"median_s": v["median_s"], "ratio_to_exact": v["ratio_to_exact"]} for k, v in result["cases"].items()}
     flat["sweep_400"] = flat.get("sweep_400_2_workers", {"median_s": None, "ratio_to_exact": None})
-    _write_atomic(Path(path), json.dumps({**flat, "_meta": {k: v for k, v in result.items() if k != "cases"}},
+    write_atomic(Path(path), json.dumps({**flat, "_meta": {k: v for k, v in result.items() if k != "cases"}},
                                          indent=2))

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from .parameters import ParameterError, load_parameters, parameter_table
-from .results import OutputError
+from .files import OutputError
 
 
 class UserError(Exception):
@@ -73,7 +73,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .results import prepare_output_dir
+    from .files import prepare_output_dir
 
     if not (args.t_end > 0 and args.t_end < 1e3):
         raise UserError(f"option --t-end = {args.t_end:g}: expected a positive duration in s (below 1000 s)")
@@ -127,8 +127,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from .multibody.validate import validate
-    from .results import prepare_output_dir
+    from .crosscheck.validate import validate
+    from .files import prepare_output_dir
 
     out = prepare_output_dir(args.out, args.overwrite)
     model = _model(args)
@@ -142,10 +142,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_condensation(args: argparse.Namespace) -> int:
-    from .analysis.study import condensation_study
+    from .studies.condensation import condensation_study
 
     out = Path(args.out)
-    from .results import prepare_output_dir
+    from .files import prepare_output_dir
 
     prepare_output_dir(out, args.overwrite)
     model = _model(args)

@@ -15,7 +15,8 @@ from .drive import dofs  # noqa: E402
 from .drive.creep import adhesion_law  # noqa: E402
 from .drive.model import DriveModel  # noqa: E402
 from .plots import shade_mesh_open  # noqa: E402
-from .results import RunResult, save_figure_atomic  # noqa: E402
+from .files import save_figure_atomic  # noqa: E402
+from .results import RunResult  # noqa: E402
 
 SPEEDS_KMH = (40, 80, 120, 160, 200)  # paper, Fig. 5
 

@@ -11,10 +11,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .drive.gear import CONTACT  # noqa: E402
+from .files import save_figure_atomic  # noqa: E402
 
 if TYPE_CHECKING:
     from .results import RunResult
 
+PAPER_FIGURES = {
+    "fig09_gear_mesh_force": ("gear_mesh_force", "Fig. 9: force transmitted by the gear mesh"),
+    "fig10_silent_block_B_force": ("silent_block_B_force", "Fig. 10: dynamic force transmitted by silent block B"),
+    "fig11_ring_17_packet_torsion": ("ring_17_packet_torsion",
+                                     "Fig. 11: dynamic torsion of the ring 17 / packet coupling"),
+    "fig12_bearing_B2_radial_force": ("bearing_B2_radial_force", "Fig. 12: dynamic radial force of bearing B2"),
+}
 EXTRA_FIGURES = {
     "motor_torque": ("motor_torque", "Motor air-gap torque M(t), eq. (33)-(34)"),
     "mesh_deformation": ("mesh_deformation", "Mesh deformation delta = c_G^T q"),
@@ -42,8 +50,6 @@ def shade_mesh_open(ax, r: "RunResult") -> None:
 
 
 def time_figure(runs: list["RunResult"], signal: str, title: str, path: Path) -> Path:
-    from .results import save_figure_atomic
-
     fig, ax = plt.subplots(figsize=(8, 4))
     for r in runs:
         s = r.signal(signal)
@@ -63,8 +69,6 @@ def time_figure(runs: list["RunResult"], signal: str, title: str, path: Path) ->
 
 
 def paper_figures(r: "RunResult", fig_dir: Path, compare: "RunResult | None" = None) -> list[Path]:
-    from .results import PAPER_FIGURES
-
     runs = [r] if compare is None else [r, compare]
     paths = []
     for stem, (sig, title) in {**PAPER_FIGURES, **EXTRA_FIGURES}.items():
@@ -76,8 +80,6 @@ def paper_figures(r: "RunResult", fig_dir: Path, compare: "RunResult | None" = N
 
 
 def _creepage_figure(runs: list["RunResult"], path: Path) -> Path:
-    from .results import save_figure_atomic
-
     fig, ax = plt.subplots(figsize=(8, 4))
     for r in runs:
         for node in (28, 30):

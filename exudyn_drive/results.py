@@ -1,16 +1,11 @@
 """The result of one run, whatever the engine: signals, summary, CSV, JSON and figures.
 
-Every file is written to a temporary name in the target folder and renamed into place, so a
-killed run never leaves a half-written file where a complete one is expected.
+Files are written through `files` (temporary name, then renamed into place).
 """
 from __future__ import annotations
 
+import io
 import json
-import os
-import signal
-import tempfile
-import threading
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -18,26 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from .analysis.signals import Signal, derived_signals, mesh_events
-from .drive.gear import BACK_FLANK, CONTACT
+from .drive.gear import BACK_FLANK, CONTACT, MeshEvent
 from .drive.model import DriveModel
-from .reference.trajectory import MeshEvent
+from .files import deferred_interrupts, prepare_output_dir, write_atomic
 
-PAPER_FIGURES = {
-    "fig09_gear_mesh_force": ("gear_mesh_force", "Fig. 9: force transmitted by the gear mesh"),
-    "fig10_silent_block_B_force": ("silent_block_B_force", "Fig. 10: dynamic force transmitted by silent block B"),
-    "fig11_ring_17_packet_torsion": ("ring_17_packet_torsion",
-                                     "Fig. 11: dynamic torsion of the ring 17 / packet coupling"),
-    "fig12_bearing_B2_radial_force": ("bearing_B2_radial_force", "Fig. 12: dynamic radial force of bearing B2"),
-}
-
-
-_UMASK = os.umask(0)
-os.umask(_UMASK)
-TMP_PREFIX = ".tmp-"  # temporary files of an unfinished write; a later run in the folder removes them
-
-
-class OutputError(Exception):
-    """The output folder cannot be used; the message names it and says why."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +107,7 @@ class RunResult:
         out = prepare_output_dir(out_dir, overwrite)
         summary = json.dumps(self.summary(), indent=2)
         with deferred_interrupts():  # sensors.csv and summary.json land together or not at all
-            written = [self.write_csv(out / "sensors.csv"), _write_atomic(out / "summary.json", summary)]
+            written = [self.write_csv(out / "sensors.csv"), write_atomic(out / "summary.json", summary)]
         if figures:
             written += self.plot(out / "figures")
         return written
@@ -136,78 +115,12 @@ class RunResult:
     def write_csv(self, path: Path) -> Path:
         header = ",".join(["time [s]"] + [s.header for s in self.signals])
         data = np.column_stack([self.t] + [s.values for s in self.signals])
-        import io
-
         buf = io.StringIO()
         np.savetxt(buf, data, delimiter=",", header=header, comments="", fmt="%.10g")
-        return _write_atomic(path, buf.getvalue())
+        return write_atomic(path, buf.getvalue())
 
     def plot(self, fig_dir: Path, compare: "RunResult | None" = None) -> list[Path]:
         """The Fig. 9-12 quantities (and the motor torque, creepage, mesh deformation) as PNG."""
-        from . import plots
+        from .plots import paper_figures  # matplotlib only when figures are asked for
 
-        return plots.paper_figures(self, Path(fig_dir), compare)
-
-
-def prepare_output_dir(out_dir: str | Path, overwrite: bool) -> Path:
-    """Create out_dir, or accept an existing one with --overwrite; fail with a clear message."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"output folder {str(out)!r}: exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not overwrite:
-        raise OutputError(f"output folder {str(out)!r}: exists and is not empty; pass --overwrite to replace "
-                          "its files")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        for stale in out.rglob(f"{TMP_PREFIX}*"):  # left by a killed run
-            stale.unlink()
-        probe = tempfile.NamedTemporaryFile(dir=out, prefix=f"{TMP_PREFIX}write-test-", delete=True)
-        probe.close()
-    except OSError as e:
-        raise OutputError(f"output folder {str(out)!r}: not writable ({e.strerror or e})") from None
-    return out
-
-
-@contextmanager
-def deferred_interrupts():
-    """Hold SIGINT and SIGTERM back for a short block (delivered when it ends); main thread only."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-@contextmanager
-def atomic_path(path: Path):
-    """Yield a temporary path beside ``path``; rename it into place when the block succeeds."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{TMP_PREFIX}{path.stem}.", suffix=path.suffix or ".tmp")
-    os.close(fd)
-    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the permissions of a normal one
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _write_atomic(path: Path, text: str) -> Path:
-    with atomic_path(path) as tmp:
-        with open(tmp, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())  # on disk before the rename makes it visible
-    return path
-
-
-def save_figure_atomic(fig, path: Path) -> Path:
-    """Save a matplotlib figure through a temporary file."""
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110)
-    return path
+        return paper_figures(self, Path(fig_dir), compare)

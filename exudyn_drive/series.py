@@ -9,7 +9,9 @@ from typing import Callable, Sequence
 from .api import simulate
 from .drive.model import DriveModel
 from .figures import peaks_figure, series_figure
-from .results import PAPER_FIGURES, RunResult, _write_atomic
+from .files import write_atomic
+from .plots import PAPER_FIGURES
+from .results import RunResult
 
 PEAK_SIGNALS = ("gear_mesh_force", "silent_block_B_force", "ring_17_packet_torsion", "bearing_B2_radial_force",
                 "disc_clutch_torque", "claw_clutch_torque")
@@ -47,7 +49,7 @@ def write_series_table(runs: Sequence[RunResult], labels: Sequence[str], out: Pa
         peaks = [f"{abs(r.signal(s).values).max():.6g}" for s in PEAK_SIGNALS]
         buf.write(",".join([slug(lab), f"{val:.6g}", first, str(ev["mesh_contact_losses"]),
                             str(ev["back_flank_contacts"])] + peaks) + "\n")
-    return _write_atomic(Path(out) / "series.csv", buf.getvalue())
+    return write_atomic(Path(out) / "series.csv", buf.getvalue())
 
 
 def write_series_figures(runs: Sequence[RunResult], labels: Sequence[str], out: Path, key: str,

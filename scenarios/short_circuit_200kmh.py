@@ -1,7 +1,7 @@
 """The paper's case: s0 = 0.005, v = 200 km/h, N0 = 1e5 N, 0.2 s; linear and backlash mesh, both engines."""
 import exudyn_drive as ed
 from exudyn_drive.figures import series_figure, spectrum_figure
-from exudyn_drive.results import PAPER_FIGURES
+from exudyn_drive.plots import PAPER_FIGURES
 
 from _common import options
 

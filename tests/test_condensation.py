@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from exudyn_drive.analysis.condensation import error_39, master_modes
-from exudyn_drive.analysis.study import condensation_errors, smallest_adequate_m
+from exudyn_drive.studies.condensation import condensation_errors, smallest_adequate_m
 
 
 def test_master_modes_are_m_orthonormal_and_include_the_rigid_mode(model):

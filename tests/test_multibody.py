@@ -12,7 +12,7 @@ from exudyn_drive.analysis.modes import damped_modes  # noqa: E402
 from exudyn_drive.drive import dofs  # noqa: E402
 from exudyn_drive.multibody.build import build_exudyn, paper_to_global  # noqa: E402
 from exudyn_drive.multibody.solve import run_exudyn, static_residual  # noqa: E402
-from exudyn_drive.multibody.validate import linearization_checks  # noqa: E402
+from exudyn_drive.crosscheck.validate import linearization_checks  # noqa: E402
 from exudyn_drive.reference.run import run_matrix  # noqa: E402
 
 PAPER_SIGNALS = ("gear_mesh_force", "silent_block_B_force", "ring_17_packet_torsion", "bearing_B2_radial_force")

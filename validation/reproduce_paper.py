@@ -9,9 +9,10 @@ from pathlib import Path
 import exudyn_drive as ed
 from exudyn_drive import figures
 from exudyn_drive.analysis.modes import modes_report
-from exudyn_drive.analysis.study import condensation_study
+from exudyn_drive.studies.condensation import condensation_study
 from exudyn_drive.paper import comparison_rows, default_runs, markdown
-from exudyn_drive.results import PAPER_FIGURES, _write_atomic, prepare_output_dir
+from exudyn_drive.files import prepare_output_dir, write_atomic
+from exudyn_drive.plots import PAPER_FIGURES
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--out", type=Path, default=Path("out/paper"))
@@ -39,15 +40,15 @@ figures.mode_shape_figure(paper_like, out / "mode_shapes_paper_like.png")
 rows = []
 for name, model in (("default", default), ("paper_like", paper_like)):
     rep = modes_report(model)
-    _write_atomic(out / f"modes_{name}.json", json.dumps(rep, indent=1))
+    write_atomic(out / f"modes_{name}.json", json.dumps(rep, indent=1))
     osc = [d for d in rep["damped"] if d["im_hz"] > 0][:15]
     rows.append(f"\n## {name} data\n\n| # | Re [Hz] | Im [Hz] | zeta [%] | label |\n|---|---|---|---|---|")
     rows += [f"| {i + 1} | {d['re_hz']:.4f} | {d['im_hz']:.3f} | {100 * d['zeta']:.2f} | {d['label']} |"
              for i, d in enumerate(osc)]
-_write_atomic(out / "mode_table.md", "# Lowest damped modes of eq. (27)\n" + "\n".join(rows) + "\n")
+write_atomic(out / "mode_table.md", "# Lowest damped modes of eq. (27)\n" + "\n".join(rows) + "\n")
 print("Fig. 8 (condensation) ...", flush=True)
 condensation_study(default, out / "fig08_condensation", progress=None)
 print("paper_comparison.md ...", flush=True)
-_write_atomic(out / "paper_comparison.md", markdown(comparison_rows(default, paper_like, backlash, linear)))
+write_atomic(out / "paper_comparison.md", markdown(comparison_rows(default, paper_like, backlash, linear)))
 print(f"wrote {out}/: fig05, fig07, fig08_condensation/, fig09-12, spectrum, mode shapes, mode_table.md, "
       "paper_comparison.md, run_backlash/, run_linear/")

@@ -22,6 +22,15 @@ CONTACT, GAP, BACK_FLANK = 0, 1, 2
 REGIME_NAMES = {CONTACT: "contact", GAP: "gap", BACK_FLANK: "back_flank"}
 
 
+@dataclass(frozen=True)
+class MeshEvent:
+    """A change of the mesh regime at ``time`` [s] (0 contact, 1 gap, 2 back flank)."""
+
+    time: float
+    before: int
+    after: int
+
+
 def regime_of(delta: float, u_G: float) -> int:
     """The mesh regime of a total deformation delta (eq. 29 in total coordinates), scalar and fast."""
     if delta >= 0.0:

@@ -34,9 +34,8 @@ import warnings
 
 import numpy as np
 
-from ..drive.gear import CONTACT, GAP, BACK_FLANK
+from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
 from ..drive.model import DriveModel
-from ..reference.trajectory import MeshEvent
 from ..results import RunResult
 from .build import ExudynDrive, build_exudyn
 

@@ -5,14 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class MeshEvent:
-    """A change of the mesh regime at ``time`` [s] (0 contact, 1 gap, 2 back flank)."""
-
-    time: float
-    before: int
-    after: int
+from ..drive.gear import MeshEvent
 
 
 @dataclass(frozen=True, eq=False)

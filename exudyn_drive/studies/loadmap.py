@@ -114,7 +114,7 @@ def plot_load_maps(rows: list[dict], params, fig_dir: Path, title_suffix: str) -
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..results import save_figure_atomic
+    from ..files import save_figure_atomic
 
     phases = list(dict.fromkeys(r["phase_requested [-]"] for r in rows))
     speeds = np.array(sorted({r["speed [km/h]"] for r in rows}))

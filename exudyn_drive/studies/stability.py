@@ -188,7 +188,7 @@ def plot_stability(rows: list[dict], params, path: Path, title: str) -> Path:
     from matplotlib.colors import SymLogNorm, TwoSlopeNorm
     from matplotlib.patches import Patch
 
-    from ..results import save_figure_atomic
+    from ..files import save_figure_atomic
 
     v, s, re = grid_of(rows, "max_real_part [1/s]")
     _, _, zeta = grid_of(rows, "least_damping_ratio [-]")

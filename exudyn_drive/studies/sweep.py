@@ -293,9 +293,9 @@ def read_case(path: Path, spec: dict | None = None) -> dict | None:
 
 def write_case(path: Path, record: dict) -> Path:
     """Write the case JSON through a temporary file in the same folder (results.atomic_path)."""
-    from ..results import _write_atomic
+    from ..files import write_atomic
 
-    return _write_atomic(path, json.dumps(record, indent=1, default=str))
+    return write_atomic(path, json.dumps(record, indent=1, default=str))
 
 
 def write_csv(path: Path, rows: list[dict]) -> Path:
@@ -309,9 +309,9 @@ def write_csv(path: Path, rows: list[dict]) -> Path:
     for r in rows:
         w.writerow(["" if r.get(k) is None else (format(r[k], ".12g") if isinstance(r[k], float) else r[k])
                     for k in keys])
-    from ..results import _write_atomic
+    from ..files import write_atomic
 
-    return _write_atomic(path, buf.getvalue())
+    return write_atomic(path, buf.getvalue())
 
 
 def read_csv(path: Path) -> list[dict]:

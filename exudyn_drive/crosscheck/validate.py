@@ -1,4 +1,4 @@
-"""Cross-validation of the Exudyn model against the matrix reference (issue item 9).
+"""Cross-validation of the Exudyn model against the matrix reference.
 
 (a) Exudyn's own linearization (`ComputeLinearizedSystem`) against the matrix model's M, B, K
     mapped into Exudyn's coordinates, and Exudyn's damped eigenvalues
@@ -28,10 +28,11 @@ from scipy.optimize import linear_sum_assignment
 
 from ..analysis.modes import RIGID_TOL_HZ, damped_modes
 from ..drive.model import DriveModel
+from ..files import write_atomic
+from ..multibody.build import build_exudyn
+from ..multibody.solve import run_exudyn, static_residual
+from ..plots import PAPER_FIGURES
 from ..reference.run import run_matrix
-from ..results import PAPER_FIGURES, _write_atomic
-from .build import build_exudyn
-from .solve import run_exudyn
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 TOL_MATRIX = 1e-12  # relative to the largest entry of each matrix
@@ -172,11 +173,7 @@ def rigid_body_diagnostics(model: DriveModel, ref_lin, t_end: float, h: float, o
     ref = run_matrix(model, "linear", "exact", t_end=t_end, h=output_step)
     for label, kw in (("rings as ObjectRigidBody", {"rings": "rigid"}),
                       ("stator and rings as ObjectRigidBody", {"rings": "rigid", "stator": "rigid"})):
-        from . import build as _b
-
-        drive = _b.build_exudyn(model, mesh="linear", **kw)
-        from .solve import static_residual
-
+        drive = build_exudyn(model, mesh="linear", **kw)
         with contextlib.redirect_stdout(io.StringIO()):
             res = static_residual(drive)
         r = run_exudyn(model, mesh="linear", t_end=t_end, h=h, output_step=output_step, **kw)
@@ -191,7 +188,7 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
     from ..plots import time_figure
 
     out.mkdir(parents=True, exist_ok=True)
-    _write_atomic(out / "report.json", json.dumps(report, indent=2, default=float))
+    write_atomic(out / "report.json", json.dumps(report, indent=2, default=float))
     lines = [f"# Exudyn model vs matrix reference ({report['parameters']} data)", "",
              f"s0 = {report['operating_point']['s0']:g}, v = {report['operating_point']['speed_kmh']:g} km/h, "
              f"h = {report['h']:g} s, t_end = {report['t_end']:g} s. "
@@ -213,7 +210,7 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
     if "diagnostics" in report:
         lines += ["", "## Diagnostics: the ObjectRigidBody variants (not checks)", "",
                   "```", json.dumps(report["diagnostics"], indent=2, default=float), "```"]
-    _write_atomic(out / "report.md", "\n".join(lines) + "\n")
+    write_atomic(out / "report.md", "\n".join(lines) + "\n")
     for case, (run, ref) in runs.items():
         for stem, (sig, title) in PAPER_FIGURES.items():
             time_figure([run, ref], sig, f"{title} ({case} mesh)", out / "figures" / f"{case}_{stem}.png")

@@ -9,8 +9,8 @@ from typing import Callable
 from ..drive.model import DriveModel
 from ..reference.exact import propagate_exact
 from ..reference.run import build_system
-from ..results import _write_atomic, save_figure_atomic
-from .condensation import error_39
+from ..files import save_figure_atomic, write_atomic
+from ..analysis.condensation import error_39
 
 DEFAULT_MODES = (20, 30, 40, 50, 60, 70, 80, 90, 100, 120, 140, 160, 180, 187)
 
@@ -61,7 +61,7 @@ def condensation_study(model: DriveModel, out: Path, modes=None, horizons=(0.05,
     buf.write("m [-],T [s],delta_paper [-],delta_peak [-]\n")
     for r in rows:
         buf.write(f"{r['m']},{r['T']:g},{r['delta_paper']:.6e},{r['delta_peak']:.6e}\n")
-    paths = [_write_atomic(out / "condensation.csv", buf.getvalue())]
+    paths = [write_atomic(out / "condensation.csv", buf.getvalue())]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
     for ax, key, title in ((axes[0], "delta_peak", "eq. (39), |q_i| replaced by its peak"),
                            (axes[1], "delta_paper", "eq. (39) as printed (|q_i| > 1e-3 peak)")):
@@ -97,5 +97,5 @@ def condensation_study(model: DriveModel, out: Path, modes=None, horizons=(0.05,
         lines += ["", "The paper calls m = 80 suitable; here at m = 80: " +
                   ", ".join(f"Delta(T = {r['T']:g} s) = {r['delta_peak']:.2e} (peak), {r['delta_paper']:.2e} (printed)"
                             for r in r80) + "."]
-    paths.append(_write_atomic(out / "condensation.md", "\n".join(lines) + "\n"))
+    paths.append(write_atomic(out / "condensation.md", "\n".join(lines) + "\n"))
     return paths

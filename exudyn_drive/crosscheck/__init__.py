@@ -1,0 +1,1 @@
+"""Cross-checks of the engines against each other (Exudyn model against the matrix reference)."""
