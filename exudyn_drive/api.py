@@ -1,30 +1,56 @@
-"""The public entry points, one import away: parameters, model, simulation on either engine."""
+"""The public entry points, one import away: parameters, model, simulation on either engine.
+
+One vocabulary for every engine and command: ``t_end`` the simulated time after the fault [s],
+``output_step`` the interval of the stored samples [s], ``h`` the time step of a fixed-step
+integrator [s] (Exudyn's generalized-alpha, the matrix engine's Newmark), ``modes`` the master
+modes of the condensed model (matrix engine; None = all 187 coordinates).
+"""
 from __future__ import annotations
 
 from .drive.model import DriveModel
+from .errors import DriveInputError
 from .parameters import data_file, load_parameters
 from .results import RunResult
 
 ENGINES = ("exudyn", "matrix")
+# options each engine takes besides model, mesh, t_end, output_step (see run_matrix / run_exudyn)
+ENGINE_OPTIONS = {
+    "matrix": ("solver", "modes", "h"),
+    "exudyn": ("h", "mesh_law", "creep", "stator", "rings", "bodies", "cb_modes", "spectral_radius",
+               "track_events", "sparse", "q0"),
+}
+
+
+def check_engine_options(engine: str, options: dict) -> None:
+    """Refuse an option the chosen engine does not have (it would be silently ignored otherwise)."""
+    if engine not in ENGINES:
+        raise DriveInputError(f"engine = {engine!r}: expected one of {ENGINES}")
+    for key in options:
+        if key in ENGINE_OPTIONS[engine]:
+            continue
+        other = [e for e in ENGINES if e != engine and key in ENGINE_OPTIONS[e]]
+        where = f"only the {other[0]} engine has it" if other else "no engine has it"
+        raise DriveInputError(f"option {key!r} for engine {engine!r}: {where}; expected one of "
+                              f"{ENGINE_OPTIONS[engine]}")
 
 
 def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", t_end: float = 0.2,
              output_step: float = 1e-4, **options) -> RunResult:
     """Simulate the short circuit of ``model`` on one engine; the same `RunResult` either way.
 
-    matrix options: solver ("exact" | "implicit"), modes (condensed model), h_implicit.
-    exudyn options: h (time step, default 1e-5), mesh_law ("symbolic" | "python"), creep
-    ("linear" | "nonlinear"), and the others of `multibody.solve.run_exudyn`.
+    matrix options: solver ("exact" | "implicit"), modes (condensed model, eq. 36-38), h (implicit step).
+    exudyn options: h (time step, default 1e-5 s), mesh_law ("symbolic" | "python"), creep
+    ("linear" | "nonlinear"), stator and rings ("linear" | "rigid"), bodies ("full" |
+    "craig_bampton") and cb_modes, spectral_radius, track_events, sparse, q0 (`multibody.solve.run_exudyn`).
     """
+    check_engine_options(engine, options)
     if engine == "matrix":
         from .reference.run import run_matrix
 
-        return run_matrix(model, mesh=mesh, t_end=t_end, h=output_step, **options)
-    if engine == "exudyn":
-        from .multibody.solve import run_exudyn
+        return run_matrix(model, mesh=mesh, t_end=t_end, output_step=output_step, **options)
+    from .multibody.solve import run_exudyn
 
-        return run_exudyn(model, mesh=mesh, t_end=t_end, output_step=output_step, **options)
-    raise ValueError(f"engine = {engine!r}: expected one of {ENGINES}")
+    return run_exudyn(model, mesh=mesh, t_end=t_end, output_step=output_step, **options)
 
 
 def paper_case(params=None, **changes) -> DriveModel:

@@ -48,7 +48,7 @@ def cases(model: DriveModel, t_end: float) -> dict[str, Callable[[], object]]:
         "exact_full_linear_10khz": lambda: simulate(model, "matrix", "linear", t_end=t_end, output_step=1e-4),
         "exact_m80": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-4, modes=80),
         "implicit_full": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-4, solver="implicit",
-                                          h_implicit=1e-5),
+                                          h=1e-5),
         "exudyn_full": lambda: simulate(model, "exudyn", t_end=t_end, h=1e-5),
         "exudyn_full_python_mesh": lambda: simulate(model, "exudyn", t_end=t_end, h=1e-5, mesh_law="python"),
         "exudyn_full_dense": lambda: simulate(model, "exudyn", t_end=t_end, h=1e-5, sparse=False),

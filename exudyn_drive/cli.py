@@ -108,7 +108,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         from .reference.run import run_matrix
 
         result = run_matrix(model, mesh=args.mesh, solver=args.solver, modes=args.modes, t_end=args.t_end,
-                            h=1.0 / args.rate, h_implicit=args.h)
+                            output_step=1.0 / args.rate, h=args.h)
     else:
         from .multibody.solve import run_exudyn
 

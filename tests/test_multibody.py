@@ -104,7 +104,7 @@ def test_static_state_is_an_equilibrium_of_the_exudyn_model(model, linear_drive)
 
 def test_short_linear_run_agrees_with_exact_propagator(model):
     T = 0.01
-    ref = run_matrix(model, "linear", "exact", t_end=T, h=1e-4)
+    ref = run_matrix(model, "linear", "exact", t_end=T, output_step=1e-4)
     r1 = run_exudyn(model, mesh="linear", t_end=T, h=1e-5)
     r2 = run_exudyn(model, mesh="linear", t_end=T, h=5e-6)
     assert r1.complete and r1.engine == "exudyn" and r1.q.shape == (dofs.N_DOF, ref.t.size)
@@ -120,7 +120,7 @@ def test_short_linear_run_agrees_with_exact_propagator(model):
 
 def test_short_backlash_run_finds_first_opening_within_one_step(model):
     T = 0.006
-    ref = run_matrix(model, "backlash", "exact", t_end=T, h=1e-4)
+    ref = run_matrix(model, "backlash", "exact", t_end=T, output_step=1e-4)
     t_ref = ref.event_summary()["first_mesh_opening_s"]
     assert t_ref is not None
     for law in ("symbolic", "python"):

@@ -218,7 +218,7 @@ def test_condensed_model_reproduces_the_lowest_damped_eigenvalues(model, cb_driv
 @needs_exudyn
 def test_condensed_backlash_run_finds_the_first_opening_and_returns_paper_coordinates(model):
     T, h = 0.006, 1e-5
-    ref = run_matrix(model, "backlash", "exact", t_end=T, h=1e-4)
+    ref = run_matrix(model, "backlash", "exact", t_end=T, output_step=1e-4)
     t_ref = ref.event_summary()["first_mesh_opening_s"]
     r = run_exudyn(model, mesh="backlash", t_end=T, h=h, bodies="craig_bampton", cb_modes=8)
     full = run_exudyn(model, mesh="backlash", t_end=T, h=h)

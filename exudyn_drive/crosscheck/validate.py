@@ -5,7 +5,7 @@
     (`ComputeODE2Eigenvalues(computeComplexEigenvalues=True)`) against
     `analysis.modes.damped_modes` (matched one to one by a minimum-cost assignment; the rigid-body
     mode by its own criterion: |lambda| below the rigid-mode threshold of `analysis.modes`).
-(b) time responses against the exact propagator (`run_matrix(..., "exact", h=1e-4)`): the linear
+(b) time responses against the exact propagator (`run_matrix(..., "exact", output_step=1e-4)`): the linear
     mesh (max difference over [0, t_end] relative to the signal's peak, at h; plus the Richardson
     extrapolation from h and h/2, which removes the integrator's O(h^2) error and so measures the
     model difference itself), and the backlash mesh (first mesh opening within one step, peaks of
@@ -103,7 +103,7 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
     timings = {}
 
     # (b1) linear mesh
-    ref_lin = run_matrix(model, "linear", "exact", t_end=t_end, h=output_step)
+    ref_lin = run_matrix(model, "linear", "exact", t_end=t_end, output_step=output_step)
     lin = run_exudyn(model, mesh="linear", t_end=t_end, h=h, output_step=output_step)
     lin2 = run_exudyn(model, mesh="linear", t_end=t_end, h=h / 2, output_step=output_step)
     timings["linear_run_s"] = lin.wall_time_s
@@ -128,7 +128,7 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
             checks.append(_check(f"linear mesh response, Richardson: {name}", np.inf, TOL_LINEAR))
 
     # (b2) backlash mesh
-    ref_bl = run_matrix(model, "backlash", "exact", t_end=t_end, h=output_step)
+    ref_bl = run_matrix(model, "backlash", "exact", t_end=t_end, output_step=output_step)
     bl = run_exudyn(model, mesh="backlash", t_end=t_end, h=h, output_step=output_step, mesh_law="symbolic")
     timings["backlash_run_symbolic_s"] = bl.wall_time_s
     t_ref = ref_bl.event_summary()["first_mesh_opening_s"]
@@ -170,7 +170,7 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
 def rigid_body_diagnostics(model: DriveModel, ref_lin, t_end: float, h: float, output_step: float) -> dict:
     """The issue's ObjectRigidBody variants against the linear reference (geometric nonlinearity)."""
     out = {"t_end": t_end}
-    ref = run_matrix(model, "linear", "exact", t_end=t_end, h=output_step)
+    ref = run_matrix(model, "linear", "exact", t_end=t_end, output_step=output_step)
     for label, kw in (("rings as ObjectRigidBody", {"rings": "rigid"}),
                       ("stator and rings as ObjectRigidBody", {"rings": "rigid", "stator": "rigid"})):
         drive = build_exudyn(model, mesh="linear", **kw)

@@ -175,7 +175,7 @@ def simulate(model, spec: dict):
         from ..reference.run import run_matrix
 
         return run_matrix(model, mesh=spec["mesh"], solver=spec["solver"], modes=spec["modes"],
-                          t_end=spec["t_end"], h=spec["h"])
+                          t_end=spec["t_end"], output_step=spec["h"])
     import inspect
 
     run_exudyn = exudyn_runner()
