@@ -10,7 +10,8 @@ pytest.importorskip("exudyn")
 
 from exudyn_drive.analysis.modes import damped_modes  # noqa: E402
 from exudyn_drive.drive import dofs  # noqa: E402
-from exudyn_drive.multibody.build import build_exudyn, paper_to_global  # noqa: E402
+from exudyn_drive.multibody.coordinates import paper_to_global  # noqa: E402
+from exudyn_drive.multibody.system import build_exudyn  # noqa: E402
 from exudyn_drive.multibody.solve import run_exudyn, static_residual  # noqa: E402
 from exudyn_drive.crosscheck.validate import linearization_checks  # noqa: E402
 from exudyn_drive.reference.run import run_matrix  # noqa: E402
@@ -65,7 +66,7 @@ def test_coordinate_map_is_signed_permutation(linear_drive):
     P = linear_drive.P
     assert P.shape == (dofs.N_DOF, dofs.N_DOF)
     assert np.array_equal(np.abs(P) @ np.ones(dofs.N_DOF), np.ones(dofs.N_DOF))
-    np.testing.assert_array_equal(np.diag(P), paper_to_global())
+    np.testing.assert_array_equal(np.diag(P), paper_to_global(linear_drive.model.geometry))
     q = np.random.default_rng(0).normal(size=dofs.N_DOF)
     np.testing.assert_array_equal(linear_drive.to_paper(linear_drive.to_exudyn(q)), q)
 

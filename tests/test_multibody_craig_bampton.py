@@ -12,7 +12,8 @@ from exudyn_drive.analysis.modes import RIGID_TOL_HZ, damped_modes
 from exudyn_drive.drive import dofs
 from exudyn_drive.fe.beam import Material, Section
 from exudyn_drive.fe.shaft import Shaft
-from exudyn_drive.multibody.build import build_exudyn, cb_boundary_nodes
+from exudyn_drive.multibody.craig_bampton import cb_boundary_nodes
+from exudyn_drive.multibody.system import build_exudyn
 from exudyn_drive.multibody.craig_bampton import craig_bampton
 from exudyn_drive.multibody.solve import run_exudyn
 from exudyn_drive.reference.run import run_matrix

@@ -14,13 +14,8 @@ from scipy.integrate import cumulative_simpson
 
 from ..drive import dofs
 from ..drive.creep import AdhesionLaw
+from ..drive.gear import mesh_correction_potential
 from ..drive.model import DriveModel
-
-
-def mesh_potential(delta: np.ndarray, k_G: float, u_G: float) -> np.ndarray:
-    """Potential of Delta F (eq. 29): 0 in contact, -k delta^2 / 2 in the gap, linear beyond."""
-    d = np.asarray(delta)
-    return np.where(d >= 0, 0.0, np.where(d >= -u_G, -0.5 * k_G * d**2, -0.5 * k_G * u_G**2 + k_G * u_G * (d + u_G)))
 
 
 def energy_balance(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, backlash: bool,
@@ -35,12 +30,11 @@ def energy_balance(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarr
         return {"energy_balance_residual": None}
     E = 0.5 * np.einsum("it,ij,jt->t", qd, model.M, qd) + 0.5 * np.einsum("it,ij,jt->t", q, model.K, q)
     if backlash:
-        E = E + mesh_potential(model.mesh.c_G @ q, model.mesh.k_G, model.mesh.u_G)
+        E = E + mesh_correction_potential(model.mesh.c_G @ q, model.mesh.k_G, model.mesh.u_G)
     power = model.torque(t) * (model.torque_shape @ qd)
     for ct in model.contacts:
         s = dofs.node_start(ct.node)
-        f = ct.forces(qd[s:s + 6], law)
-        f[1] = 0.0  # the wheel load N0 is balanced by the vehicle weight (MODEL.md sect. 5)
+        f = ct.applied_forces(qd[s:s + 6], law)
         power = power + np.einsum("it,it->t", f, qd[s:s + 6])
     W = cumulative_simpson(power, x=t, initial=0.0)
     D = cumulative_simpson(np.einsum("it,ij,jt->t", qd, model.B - model.B_ad, qd), x=t, initial=0.0)

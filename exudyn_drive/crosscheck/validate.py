@@ -29,7 +29,7 @@ from scipy.optimize import linear_sum_assignment
 from ..analysis.modes import RIGID_TOL_HZ, damped_modes
 from ..drive.model import DriveModel
 from ..files import write_atomic
-from ..multibody.build import build_exudyn
+from ..multibody.system import build_exudyn
 from ..multibody.solve import run_exudyn, static_residual
 from ..plots import PAPER_FIGURES
 from ..reference.run import run_matrix

@@ -10,7 +10,7 @@ f22 = G a b C22, f23 = G (ab)^1.5 C23, f33 = G (ab)^2 C33 (v in m/s).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -84,6 +84,11 @@ class PolachAdhesion:
         return float(s), float(self.mu(s, v))
 
 
+def creep_coefficient_b11(law: AdhesionLaw, s: float, v: float, N0: float) -> float:
+    """b11 of eq. (22) at creepage s: N0 d mu / d s / v [N s/m] (v in m/s; the paper's 3.6 / v has km/h)."""
+    return float(N0 * law.dmu_ds(s, v) / v)
+
+
 def adhesion_law(p: DriveParameters) -> PolachAdhesion:
     """The adhesion characteristic the parameters select (Polach, dry or wet set)."""
     return PolachAdhesion.from_parameters(p.adhesion.active, p.wheel_rail, p.operating_point.N0)
@@ -118,7 +123,7 @@ class CreepContact:
         N0 = op.N0
         ab = wr.a * wr.b
         return cls(node=node, r=wr.r, N0=N0, s0=s0, v=v, mu0=float(law.mu(s0, v)),
-                   b11=float(N0 * law.dmu_ds(s0, v) / v),  # eq. (22) with v in m/s
+                   b11=creep_coefficient_b11(law, s0, v, N0),
                    b22=wr.G * ab * wr.C22 / v, b23=wr.G * ab**1.5 * wr.C23 / v, b33=wr.G * ab**2 * wr.C33 / v)
 
     @property
@@ -138,6 +143,29 @@ class CreepContact:
     def f0_bar(self) -> np.ndarray:
         """Static creep force vector of eq. (24)."""
         return np.array([0.0, self.N0, self.mu0 * self.N0, -self.mu0 * self.N0 * self.r, 0.0, 0.0])
+
+    @property
+    def applied_static_load(self) -> np.ndarray:
+        """f0_bar as the drive feels it: without the wheel load N0.
+
+        The vertical N0 at the contact is carried by the vehicle weight through the primary
+        suspension (not modelled): it balances and shifts nothing, so it stays out of the drive's
+        load vector (docs/model.md sect. 6). Every engine uses this, not `f0_bar`.
+        """
+        f = self.f0_bar.copy()
+        f[1] = 0.0
+        return f
+
+    def applied_forces(self, qd_node: np.ndarray, law: AdhesionLaw | None = None) -> np.ndarray:
+        """`forces` without the wheel load N0 (see `applied_static_load`)."""
+        f = self.forces(qd_node, law)
+        f[1] = 0.0
+        return f
+
+    def damping_at(self, qd_node: np.ndarray, law: AdhesionLaw) -> np.ndarray:
+        """-d f / d q' of the full law at the current creepage: B_bar with b11(s) (eq. 22, 24)."""
+        s = float(self.creepage(np.asarray(qd_node)))
+        return replace(self, b11=creep_coefficient_b11(law, s, self.v, self.N0)).B_bar
 
     def creepage(self, qd_node: np.ndarray) -> np.ndarray:
         """s_i of eq. (19) from the wheel node velocities (6,) or (6, nt)."""

@@ -49,6 +49,20 @@ def node_start(node: int) -> int:
     return b.start if node == 19 else b.start + 6 * b.nodes.index(node)
 
 
+def node_of_index(i: int) -> int:
+    """Paper node owning the 0-based global index i."""
+    for b in BLOCKS:
+        if b.start <= i < b.start + b.size:
+            return 19 if b.name == "gearbox_wheel" else b.nodes[(i - b.start) // 6]
+    raise ValueError(f"index {i}: expected 0 <= i < {N_DOF}")
+
+
+def node_indices(node: int) -> range:
+    """The 0-based global indices of a node's coordinates (one for node 19, six otherwise)."""
+    s = node_start(node)
+    return range(s, s + (1 if node == 19 else 6))
+
+
 def index(name: str) -> int:
     """Global 0-based index of a coordinate named like ``phi_19`` or ``v_28``."""
     try:

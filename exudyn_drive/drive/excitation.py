@@ -13,6 +13,7 @@ import numpy as np
 
 from ..parameters.schema import DriveParameters
 from . import dofs
+from .ops import NUMPY, Ops
 
 
 @dataclass(frozen=True)
@@ -38,11 +39,15 @@ class ShortCircuitTorque:
             phase = float(np.arcsin(M_steady / M0)) if M0 > 0 else 0.0
         return cls(M_steady=M_steady, M0=M0, Omega=2 * np.pi * sc.frequency, decay=sc.decay, phase=float(phase))
 
+    def fault_torque(self, t, ops: Ops = NUMPY):
+        """M(t) for t >= 0, eq. (33)-(34): -M0 exp(-D Omega t) sin(Omega t - Omega dt)."""
+        c = ops.const
+        return c(-self.M0) * ops.exp(c(-self.decay) * t) * ops.sin(c(self.Omega) * t - c(self.phase))
+
     def __call__(self, t: np.ndarray | float) -> np.ndarray:
         """M(t): the steady torque for t < 0, eq. (33)-(34) for t >= 0."""
         t = np.asarray(t, dtype=float)
-        fault = -self.M0 * np.exp(-self.decay * t) * np.sin(self.Omega * t - self.phase)
-        return np.where(t < 0, self.M_steady, fault)
+        return np.where(t < 0, self.M_steady, self.fault_torque(t))
 
 
 def torque_load_shape() -> np.ndarray:

@@ -17,6 +17,7 @@ import numpy as np
 from ..parameters.schema import Gear
 from . import dofs
 from .geometry import DriveGeometry
+from .ops import NUMPY, Ops
 
 CONTACT, GAP, BACK_FLANK = 0, 1, 2
 REGIME_NAMES = {CONTACT: "contact", GAP: "gap", BACK_FLANK: "back_flank"}
@@ -31,23 +32,46 @@ class MeshEvent:
     after: int
 
 
-def regime_of(delta: float, u_G: float) -> int:
-    """The mesh regime of a total deformation delta (eq. 29 in total coordinates), scalar and fast."""
-    if delta >= 0.0:
-        return CONTACT
-    return GAP if delta >= -u_G else BACK_FLANK
+# ---- the three-regime backlash law (eq. 28-29 in total coordinates), written once ----
+def mesh_regime(delta, u_G: float, ops: Ops = NUMPY):
+    """The mesh regime of a total deformation delta: CONTACT (delta >= 0), GAP, BACK_FLANK (delta < -u_G)."""
+    c = ops.const
+    return ops.where(delta >= c(0.0), c(CONTACT), ops.where(delta >= c(-u_G), c(GAP), c(BACK_FLANK)))
 
 
-def correction_of(delta: float, k_G: float, u_G: float) -> float:
-    """Delta F(delta) of eq. (29) in total coordinates: F(delta) - k_G delta, scalar."""
-    if delta >= 0.0:
-        return 0.0
-    return -k_G * delta if delta >= -u_G else k_G * u_G
+def mesh_spring_force(delta, k_G: float, u_G: float, ops: Ops = NUMPY):
+    """Elastic mesh force F(delta) [N]: k_G delta, 0 in the gap, k_G (delta + u_G) on the back flank."""
+    c = ops.const
+    return ops.where(delta >= c(0.0), c(k_G) * delta,
+                     ops.where(delta >= c(-u_G), c(0.0), c(k_G) * (delta + c(u_G))))
 
 
-def tangent_of(delta: float, k_G: float, u_G: float) -> float:
-    """d F / d delta of the mesh spring: 0 in the gap, k_G on either flank."""
-    return 0.0 if regime_of(delta, u_G) == GAP else k_G
+def mesh_correction_affine(regime: int, k_G: float, u_G: float) -> tuple[float, float]:
+    """(a, b) with Delta F = a delta + b inside one regime (eq. 29): contact (0, 0), gap (-k_G, 0),
+    back flank (0, k_G u_G). The reference engine's regime matrices are K + a c c^T and f - b c."""
+    return {CONTACT: (0.0, 0.0), GAP: (-k_G, 0.0), BACK_FLANK: (0.0, k_G * u_G)}[int(regime)]
+
+
+def mesh_correction(delta, k_G: float, u_G: float, ops: Ops = NUMPY):
+    """Delta F of eq. (29) in total coordinates, F(delta) - k_G delta: 0, -k_G delta, k_G u_G."""
+    c = ops.const
+    (a0, b0), (a1, b1), (a2, b2) = (mesh_correction_affine(r, k_G, u_G) for r in (CONTACT, GAP, BACK_FLANK))
+    return ops.where(delta >= c(0.0), c(a0) * delta + c(b0),
+                     ops.where(delta >= c(-u_G), c(a1) * delta + c(b1), c(a2) * delta + c(b2)))
+
+
+def mesh_tangent(delta, k_G: float, u_G: float, ops: Ops = NUMPY):
+    """d F / d delta of the mesh spring: k_G on either flank, 0 in the gap."""
+    c = ops.const
+    return ops.where(delta >= c(0.0), c(k_G), ops.where(delta >= c(-u_G), c(0.0), c(k_G)))
+
+
+def mesh_correction_potential(delta, k_G: float, u_G: float, ops: Ops = NUMPY):
+    """U(delta) with dU/d delta = Delta F: 0 in contact, -k_G delta^2 / 2 in the gap, linear beyond."""
+    c = ops.const
+    return ops.where(delta >= c(0.0), c(0.0),
+                     ops.where(delta >= c(-u_G), c(-0.5 * k_G) * delta**2,
+                               c(-0.5 * k_G * u_G**2) + c(k_G * u_G) * (delta + c(u_G))))
 
 
 def normal_vector(alpha: float, beta: float) -> np.ndarray:
@@ -109,19 +133,19 @@ class GearMesh:
         return self.b_G * np.outer(self.c_G, self.c_G)
 
     def regime(self, delta: np.ndarray | float) -> np.ndarray:
-        d = np.asarray(delta)
-        return np.where(d >= 0, CONTACT, np.where(d >= -self.u_G, GAP, BACK_FLANK))
+        """CONTACT, GAP or BACK_FLANK (integers) of each delta."""
+        return mesh_regime(np.asarray(delta, dtype=float), self.u_G).astype(int)
 
     def spring_force(self, delta: np.ndarray | float, backlash: bool = True) -> np.ndarray:
         """Elastic mesh force F(delta) [N], positive when the flanks press in traction."""
         d = np.asarray(delta, dtype=float)
         if not backlash:
             return self.k_G * d
-        return np.where(d >= 0, self.k_G * d, np.where(d >= -self.u_G, 0.0, self.k_G * (d + self.u_G)))
+        return mesh_spring_force(d, self.k_G, self.u_G)
 
     def correction(self, delta: np.ndarray | float) -> np.ndarray:
         """Delta F of eq. (29) in total coordinates: F(delta) - k_G delta."""
-        return self.spring_force(delta) - self.k_G * np.asarray(delta, dtype=float)
+        return mesh_correction(np.asarray(delta, dtype=float), self.k_G, self.u_G)
 
     def force(self, delta: np.ndarray | float, delta_dot: np.ndarray | float, backlash: bool = True) -> np.ndarray:
         """Total mesh force F = F(delta) + b_G d(delta)/dt [N] (eq. 28)."""

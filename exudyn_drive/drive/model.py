@@ -136,15 +136,12 @@ class DriveModel:
     # ---- loads ----
     @cached_property
     def f0(self) -> np.ndarray:
-        """Static creep forces of eq. (26) without the wheel loads N0.
-
-        The vertical N0 at the contacts is carried by the vehicle weight through the primary
-        suspension (not modelled): they balance and shift nothing (MODEL.md sect. 5), so the
-        N entries are left out of the load vector. ``f0_paper`` keeps them.
-        """
-        f = self.f0_paper.copy()
+        """Static creep forces of eq. (26) as the drive feels them: without the wheel loads N0
+        (`CreepContact.applied_static_load`). ``f0_paper`` keeps them."""
+        f = np.zeros(dofs.N_DOF)
         for c in self.contacts:
-            f[dofs.index(f"v_{c.node}")] -= c.N0
+            s = dofs.node_start(c.node)
+            f[s:s + 6] += c.applied_static_load
         return f
 
     @cached_property

@@ -33,6 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
+from ..drive import dofs
+from ..drive.model import DriveModel
+from ..errors import DriveInputError
+from .options import CB_MODES_DEFAULT
+
 
 @dataclass(frozen=True, eq=False)
 class CraigBampton:
@@ -160,3 +165,46 @@ def craig_bampton(M: np.ndarray, K: np.ndarray, boundary, n_fixed: int | None) -
         Mr[nb:, nb:] = np.eye(n_fixed)
     return CraigBampton(M=Mr, K=Kr, T=T, boundary=b, interior=i, frequencies_hz=f_all[:n_fixed],
                         all_frequencies_hz=f_all, Psi=Psi, Phi=Phi, M_ii=Mii)
+
+
+# ---------------------------------------------------------------- the drive's bodies
+def cb_boundary_nodes(model: DriveModel) -> dict[str, tuple[int, ...]]:
+    """Body name -> its FE nodes that carry a coupling, the mesh, a creep contact or a load (paper order).
+
+    Read off the model: the nodes a coupling's deformation matrix, c_G or the torque shape touch,
+    and the creep contact nodes. Default data: rotor 3, 6-10, 14, 16; hollow shaft 21, 25;
+    wheelset 27, 28, 30, 31. Every connector, element and load then attaches to a physical node.
+    """
+    used: set[int] = set()
+    for c in model.couplings:
+        D = c.deformation_matrix(model.geometry)
+        used |= {dofs.node_of_index(int(i)) for i in np.nonzero(np.any(D != 0.0, axis=0))[0]}
+    used |= {dofs.node_of_index(int(i)) for i in np.nonzero(model.mesh.c_G)[0]}
+    used |= {dofs.node_of_index(int(i)) for i in np.nonzero(model.torque_shape)[0]}
+    used |= {ct.node for ct in model.contacts}
+    return {b.name: tuple(n for n in b.nodes if n in used) for b in model.bodies}
+
+
+def _cb_modes_of(cb_modes, name: str) -> int | None:
+    if isinstance(cb_modes, dict):
+        return cb_modes.get(name, CB_MODES_DEFAULT)
+    return cb_modes
+
+
+def reduce_bodies(model: DriveModel, cb_modes=CB_MODES_DEFAULT) -> dict[str, tuple[CraigBampton, tuple[int, ...]]]:
+    """Body name -> (CraigBampton, boundary nodes) for every flexible body of ``model``.
+
+    cb_modes: fixed-interface modes per body, an int (all bodies), None (all interior modes) or
+    a dict body name -> int.
+    """
+    out = {}
+    for body, bnodes in zip(model.bodies, cb_boundary_nodes(model).values()):
+        local = np.concatenate([6 * body.nodes.index(n) + np.arange(6) for n in bnodes])
+        mats = body.matrices
+        n = _cb_modes_of(cb_modes, body.name)
+        n_int = 6 * (len(body.nodes) - len(bnodes))
+        if n is not None and (int(n) != n or not 0 <= n <= n_int):
+            raise DriveInputError(f"cb_modes = {n} for {body.name}: expected an integer 0 ... {n_int} (its interior "
+                                  f"coordinates: nodes {[k for k in body.nodes if k not in bnodes]}), or None for all")
+        out[body.name] = (craig_bampton(mats.M, mats.K, local, n), bnodes)
+    return out

@@ -37,7 +37,7 @@ import numpy as np
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
 from ..drive.model import DriveModel
 from ..results import RunResult
-from .build import ExudynDrive, build_exudyn
+from .system import ExudynDrive, build_exudyn
 
 SOLVER_NAME = "exudyn-generalized-alpha"
 
@@ -56,18 +56,18 @@ def add_sensors(drive: ExudynDrive) -> list:
     out = []
     in_body = set()
     for body in drive.model.bodies:
-        kind, obj = drive.items[body.name]
+        obj = drive.items.objects[body.name]
         idx = np.asarray(mbs.systemData.GetObjectLTGODE2(obj), dtype=int)  # the body's coordinates, in order
         in_body |= set(body.nodes)
         for vel, ovt in ((False, exu.OutputVariableType.Coordinates), (True, exu.OutputVariableType.Coordinates_t)):
             s = mbs.AddSensor(eii.SensorBody(bodyNumber=obj, outputVariableType=ovt, storeInternal=True,
                                              writeToFile=False))
             out.append((s, idx, vel))
-    extra = [(n, drive.nodes[n]) for n in range(1, 33) if n not in in_body]
-    if drive.aux_index is not None:
-        extra.append(("aux", mbs.systemData.NumberOfNodes() - 1))
+    extra = [(n, drive.items.nodes[n]) for n in range(1, 33) if n not in in_body]
+    if "mesh_deformation" in drive.items.nodes:
+        extra.append(("mesh_deformation", drive.items.nodes["mesh_deformation"]))
     for n, ni in extra:
-        size = 1 if n in (19, "aux") else 6
+        size = 1 if n in (19, "mesh_deformation") else 6
         idx = mbs.GetNodeODE2Index(ni) + np.arange(size)
         for vel, ovt in ((False, exu.OutputVariableType.Coordinates), (True, exu.OutputVariableType.Coordinates_t)):
             s = mbs.AddSensor(eii.SensorNode(nodeNumber=ni, outputVariableType=ovt, storeInternal=True,
@@ -111,7 +111,7 @@ class _EventTracker:
 
     def __init__(self, drive: ExudynDrive, q0: np.ndarray | None = None):
         m = drive.model
-        self.c = drive.R.T @ m.mesh.c_G  # delta = c^T R q_exu (zero on auxiliaries)
+        self.c = drive.mesh_vector  # delta = c^T R q_exu (zero on auxiliaries)
         self.mesh = m.mesh
         self.events: list[MeshEvent] = []
         self.t_prev, self.d_prev = 0.0, float(m.mesh.c_G @ (m.static_state if q0 is None else q0))

@@ -18,7 +18,8 @@ import scipy.linalg
 import scipy.sparse
 from scipy.linalg.lapack import dgetrs
 
-from ..drive.gear import CONTACT, GAP, correction_of, regime_of
+from ..drive.gear import CONTACT, GAP, mesh_correction, mesh_regime
+from ..drive.ops import SCALAR
 from .system import PiecewiseLinearSystem
 from .trajectory import MeshEvent, Trajectory
 
@@ -179,10 +180,10 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     torque = _torque_samples(system.torque, t_grid)
 
     def regime(d: float) -> int:
-        return regime_of(d, u_G) if backlash else CONTACT
+        return int(mesh_regime(d, u_G, SCALAR)) if backlash else CONTACT
 
     def mesh_force(d: float) -> float:
-        return correction_of(d, k_G, u_G) if backlash else 0.0
+        return mesh_correction(d, k_G, u_G, SCALAR) if backlash else 0.0
 
     if backlash:
         p = solve_neg(c) * (-1.0 / a1)  # S_0^{-1} c

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..drive.excitation import ShortCircuitTorque
-from ..drive.gear import BACK_FLANK, CONTACT, GAP, correction_of, regime_of
+from ..drive.gear import BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_regime
+from ..drive.ops import SCALAR
 from ..drive.model import DriveModel, static_state
 
 MESH_MODELS = ("backlash", "linear")
@@ -70,24 +71,22 @@ class PiecewiseLinearSystem:
         return self.M.shape[0]
 
     def regime_of(self, delta: float) -> int:
-        return regime_of(delta, self.u_G) if self.backlash else CONTACT
+        return int(mesh_regime(delta, self.u_G, SCALAR)) if self.backlash else CONTACT
 
     def regime_matrices(self, regime: int) -> tuple[np.ndarray, np.ndarray]:
         """(K_r, f_r): the stiffness and constant load of one mesh regime."""
-        if regime == CONTACT:
-            return self.K, self.f_const
-        if regime == GAP:
-            return self.K - self.k_G * np.outer(self.c, self.c), self.f_const
-        if regime == BACK_FLANK:
-            return self.K, self.f_const - self.k_G * self.u_G * self.c
-        raise ValueError(f"regime {regime}: expected 0 (contact), 1 (gap) or 2 (back flank)")
+        if regime not in (CONTACT, GAP, BACK_FLANK):
+            raise ValueError(f"regime {regime}: expected 0 (contact), 1 (gap) or 2 (back flank)")
+        a, b = mesh_correction_affine(regime, self.k_G, self.u_G)  # Delta F = a delta + b (eq. 29)
+        K = self.K + a * np.outer(self.c, self.c) if a else self.K
+        return K, (self.f_const - b * self.c if b else self.f_const)
 
     def correction(self, delta: np.ndarray | float) -> np.ndarray:
         """Delta F(delta) of eq. (29) in total coordinates (zero for the linear mesh)."""
         d = np.asarray(delta, dtype=float)
         if not self.backlash:
             return np.zeros_like(d)
-        return np.vectorize(lambda x: correction_of(x, self.k_G, self.u_G), otypes=[float])(d)
+        return mesh_correction(d, self.k_G, self.u_G)
 
     def rhs_load(self, t: float | np.ndarray) -> np.ndarray:
         """f_c + s M(t) for t >= 0."""
