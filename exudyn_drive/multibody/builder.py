@@ -8,48 +8,16 @@ What each drive component becomes in Exudyn, and why, is in docs/model.md sect. 
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..drive import dofs
 from ..drive.geometry import GROUND
 from ..drive.model import DriveModel
+from . import loads
 from .coordinates import indices_and_signs, paper_to_global
 from .craig_bampton import reduce_bodies
+from .helpers import csr, exudyn_modules, zero_jacobian
 from .items import DriveItems
 from .options import BuildOptions
-
-
-def _exudyn():
-    import exudyn as exu
-    import exudyn.itemInterface as eii
-
-    return exu, eii
-
-
-def csr(A: np.ndarray):
-    """A sparse copy of A without its explicit zeros."""
-    return sp.csr_matrix(np.where(np.abs(A) > 0, A, 0.0))
-
-
-def zero_jacobian(n: int, sparse: bool):
-    """A jacobianUserFunction returning zeros: Exudyn then adds the element's K and D analytically
-    (without one the Jacobian of an ObjectGenericODE2 is numerical, 97 % of the run time)."""
-    exu, _ = _exudyn()
-    if sparse:
-        Z = exu.MatrixContainer()
-        Z.Initialize(n, n, False)  # an empty sparse n x n matrix
-    else:
-        Z = np.zeros((n, n))
-
-    def jac(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
-        return Z
-
-    return jac
-
-
-def keep_alive(mbs, obj) -> None:
-    """Symbolic user functions must outlive the run: keep them with the system."""
-    mbs.variables.setdefault("exudyn_drive_user_functions", []).append(obj)
 
 
 class DriveBuilder:
@@ -57,7 +25,7 @@ class DriveBuilder:
 
     def __init__(self, mbs, model: DriveModel, options: BuildOptions, q0: np.ndarray | None = None,
                  qd0: np.ndarray | None = None):
-        self.exu, self.eii = _exudyn()
+        self.exu, self.eii = exudyn_modules()
         self.mbs, self.model, self.opt = mbs, model, options
         self.geom = model.geometry
         self.q0 = model.static_state if q0 is None else np.asarray(q0, dtype=float)
@@ -72,8 +40,6 @@ class DriveBuilder:
 
     # ---- entry point ----
     def build(self) -> DriveItems:
-        from . import loads
-
         self.add_nodes()
         self.items.ground = self.add_object("ground", self.eii.ObjectGround(referencePosition=[0.0, 0.0, 0.0]))
         self.add_flexible_bodies()

@@ -11,6 +11,7 @@ from ..drive import dofs
 from ..drive.gear import mesh_spring_force, mesh_tangent
 from ..drive.ops import SCALAR, Ops
 from .coordinates import indices_and_signs
+from .helpers import keep_alive
 
 
 def symbolic_ops() -> Ops:
@@ -25,8 +26,6 @@ def _symbolic(builder, function, kind: str, item_type: str):
     import exudyn as exu
 
     sym = exu.advancedUtilities.CreateSymbolicUserFunction(builder.mbs, function, kind, itemTypeName=item_type)
-    from .builder import keep_alive
-
     keep_alive(builder.mbs, sym)
     return sym
 
