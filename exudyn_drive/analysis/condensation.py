@@ -13,7 +13,7 @@ import scipy.linalg as sl
 
 from ..drive import dofs
 from ..drive.model import DriveModel
-
+from ..errors import DriveInputError
 
 _MODES_CACHE: dict[bytes, np.ndarray] = {}
 
@@ -25,7 +25,7 @@ def master_modes(model: DriveModel, m: int) -> np.ndarray:
     one drive are computed once and reused by every run of a sweep in the process.
     """
     if not 1 <= m <= dofs.N_DOF:
-        raise ValueError(f"modes m = {m}: expected 1 <= m <= {dofs.N_DOF}")
+        raise DriveInputError(f"modes m = {m}: expected 1 <= m <= {dofs.N_DOF}")
     key = hashlib.sha1(model.K.tobytes() + model.M.tobytes()).digest()
     if key not in _MODES_CACHE:
         if len(_MODES_CACHE) > 32:

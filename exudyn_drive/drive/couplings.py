@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import DriveInputError
 from ..parameters.schema import Clutch, DriveParameters
 from .geometry import GROUND, T_S_RM, DriveGeometry
 
@@ -41,10 +42,10 @@ class Coupling:
     def __post_init__(self) -> None:
         for label, values in (("stiffness", self.stiffness), ("damping", self.damping)):
             if len(values) != 6 or not all(np.isfinite(v) and v >= 0 for v in values):
-                raise ValueError(f"coupling {self.name!r} {label} = {values}: expected 6 finite values >= 0")
+                raise DriveInputError(f"coupling {self.name!r} {label} = {values}: expected 6 finite values >= 0")
         F = np.asarray(self.frame)
         if F.shape != (3, 3) or not np.allclose(F @ F.T, np.eye(3), atol=1e-12):
-            raise ValueError(f"coupling {self.name!r} frame: expected a 3 x 3 rotation matrix")
+            raise DriveInputError(f"coupling {self.name!r} frame: expected a 3 x 3 rotation matrix")
 
     def deformation_matrix(self, geom: DriveGeometry) -> np.ndarray:
         """6 x 187 D with d = D q in the principal frame."""

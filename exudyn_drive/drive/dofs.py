@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..errors import DriveInputError
+
 COMPONENTS = ("u", "v", "w", "phi", "theta", "psi")
 
 
@@ -40,7 +42,7 @@ def block_of(node: int) -> Block:
     for b in BLOCKS:
         if node in b.nodes:
             return b
-    raise ValueError(f"node {node}: expected a node number 1-32 (paper, Tab. 1)")
+    raise DriveInputError(f"node {node}: expected a node number 1-32 (paper, Tab. 1)")
 
 
 def node_start(node: int) -> int:
@@ -69,13 +71,13 @@ def index(name: str) -> int:
         comp, node_s = name.rsplit("_", 1)
         node = int(node_s)
     except ValueError:
-        raise ValueError(f"coordinate {name!r}: expected a name like 'v_28' or 'phi_19'") from None
+        raise DriveInputError(f"coordinate {name!r}: expected a name like 'v_28' or 'phi_19'") from None
     if node == 19:
         if comp != "phi":
-            raise ValueError(f"coordinate {name!r}: the gearbox wheel has only phi_19")
+            raise DriveInputError(f"coordinate {name!r}: the gearbox wheel has only phi_19")
         return node_start(19)
     if comp not in COMPONENTS:
-        raise ValueError(f"coordinate {name!r}: expected one of {COMPONENTS} before the node number")
+        raise DriveInputError(f"coordinate {name!r}: expected one of {COMPONENTS} before the node number")
     return node_start(node) + COMPONENTS.index(comp)
 
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import DriveInputError
 from ..parameters.schema import DriveParameters
 from . import dofs
 from .ops import NUMPY, Ops
@@ -34,8 +35,8 @@ class ShortCircuitTorque:
         phase = sc.phase if phase is None else phase
         if phase == "continuous":
             if M0 < abs(M_steady):
-                raise ValueError(f"key 'short_circuit.amplitude_ratio' = {sc.amplitude_ratio}: "
-                                 "a continuous torque needs M0 >= M(s0, v), expected a ratio >= 1")
+                raise DriveInputError(f"key 'short_circuit.amplitude_ratio' = {sc.amplitude_ratio}: "
+                                      "a continuous torque needs M0 >= M(s0, v), expected a ratio >= 1")
             phase = float(np.arcsin(M_steady / M0)) if M0 > 0 else 0.0
         return cls(M_steady=M_steady, M0=M0, Omega=2 * np.pi * sc.frequency, decay=sc.decay, phase=float(phase))
 

@@ -11,6 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..errors import DriveInputError
 from ..parameters.schema import DriveParameters
 from . import dofs
 from .couplings import Coupling, all_couplings
@@ -59,11 +60,11 @@ class DriveModel:
         speed = op.speed if speed is None else float(speed)
         ad = params.adhesion
         if not (np.isfinite(s0) and 0.0 < s0 <= ad.creepage_max):
-            raise ValueError(f"s0 = {s0}: outside the adhesion characteristic, expected 0 < s0 <= "
-                             f"{ad.creepage_max:g} (adhesion.creepage_max)")
+            raise DriveInputError(f"s0 = {s0}: outside the adhesion characteristic, expected 0 < s0 <= "
+                                  f"{ad.creepage_max:g} (adhesion.creepage_max)")
         if not (np.isfinite(speed) and ad.speed_min <= speed <= ad.speed_max):
-            raise ValueError(f"speed = {speed * 3.6:g} km/h: outside the adhesion characteristic, expected "
-                             f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h (adhesion.speed_min, speed_max)")
+            raise DriveInputError(f"speed = {speed * 3.6:g} km/h: outside the adhesion characteristic, expected "
+                                  f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h (adhesion.speed_min, speed_max)")
         if s0 != op.s0 or speed != op.speed:
             params = replace(params, operating_point=replace(op, s0=s0, speed=speed))
         geom = DriveGeometry.from_parameters(params)

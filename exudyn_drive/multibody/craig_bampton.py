@@ -118,10 +118,10 @@ def craig_bampton(M: np.ndarray, K: np.ndarray, boundary, n_fixed: int | None) -
     K = np.asarray(K, dtype=float)
     n = M.shape[0]
     if M.shape != (n, n) or K.shape != (n, n):
-        raise ValueError(f"M {M.shape}, K {K.shape}: expected two square matrices of the same size")
+        raise DriveInputError(f"M {M.shape}, K {K.shape}: expected two square matrices of the same size")
     b = np.asarray(boundary, dtype=int).ravel()
     if b.size == 0 or np.any(b < 0) or np.any(b >= n) or np.unique(b).size != b.size:
-        raise ValueError(f"boundary: expected distinct indices in 0..{n - 1}, got {list(b)}")
+        raise DriveInputError(f"boundary: expected distinct indices in 0..{n - 1}, got {list(b)}")
     mask = np.ones(n, dtype=bool)
     mask[b] = False
     i = np.nonzero(mask)[0]
@@ -129,7 +129,7 @@ def craig_bampton(M: np.ndarray, K: np.ndarray, boundary, n_fixed: int | None) -
     if n_fixed is None:
         n_fixed = ni
     if int(n_fixed) != n_fixed or not 0 <= n_fixed <= ni:
-        raise ValueError(f"n_fixed = {n_fixed}: expected an integer 0 ... {ni} (the interior coordinates)")
+        raise DriveInputError(f"n_fixed = {n_fixed}: expected an integer 0 ... {ni} (the interior coordinates)")
     n_fixed = int(n_fixed)
     nb = b.size
     Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
@@ -138,12 +138,12 @@ def craig_bampton(M: np.ndarray, K: np.ndarray, boundary, n_fixed: int | None) -
         try:
             cho = sl.cho_factor(_sym(Kii))
         except np.linalg.LinAlgError:
-            raise ValueError("K_ii is not positive definite: the boundary coordinates do not restrain every "
-                             "rigid-body motion of the body") from None
+            raise DriveInputError("K_ii is not positive definite: the boundary coordinates do not restrain every "
+                                  "rigid-body motion of the body") from None
         w2, V = sl.eigh(_sym(Kii), _sym(Mii))
         if w2[0] <= 1e-10 * w2[-1]:  # a (numerically) free interior: Cholesky alone may not notice
-            raise ValueError(f"K_ii is singular (lowest fixed-interface omega^2 = {w2[0]:.3g}): the boundary "
-                             "coordinates do not restrain every rigid-body motion of the body")
+            raise DriveInputError(f"K_ii is singular (lowest fixed-interface omega^2 = {w2[0]:.3g}): the boundary "
+                                  "coordinates do not restrain every rigid-body motion of the body")
         Psi = -sl.cho_solve(cho, Kib)
         # M_ii-orthonormal (eigh's normalization), sign fixed: largest entry positive
         V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(ni)] < 0, -1.0, 1.0)

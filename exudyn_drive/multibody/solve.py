@@ -36,6 +36,7 @@ import numpy as np
 
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
 from ..drive.model import DriveModel
+from ..errors import DriveInputError
 from ..results import RunResult
 from .system import ExudynDrive, build_exudyn
 
@@ -208,11 +209,11 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     with the reduction's T).
     """
     if not (np.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end = {t_end}: expected a positive duration in s")
+        raise DriveInputError(f"t_end = {t_end}: expected a positive duration in s")
     if not (np.isfinite(h) and 0 < h <= t_end):
-        raise ValueError(f"h = {h}: expected a time step in s with 0 < h <= t_end")
+        raise DriveInputError(f"h = {h}: expected a time step in s with 0 < h <= t_end")
     if not (np.isfinite(output_step) and output_step >= h):
-        raise ValueError(f"output_step = {output_step}: expected an output step in s >= h")
+        raise DriveInputError(f"output_step = {output_step}: expected an output step in s >= h")
     import exudyn as exu
 
     wall0 = time.perf_counter()

@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..errors import DriveInputError
 from .schema import DriveParameters
 from .units import to_si
 
@@ -25,7 +26,7 @@ DEFAULT_FILE = "default_drive.toml"
 PAPER_LIKE_FILE = "paper_like_drive.toml"
 
 
-class ParameterError(ValueError):
+class ParameterError(DriveInputError):
     """One or more invalid parameters; ``lines`` holds one message per problem."""
 
     def __init__(self, lines: list[str]):

@@ -20,6 +20,7 @@ from scipy.linalg.lapack import dgetrs
 
 from ..drive.gear import CONTACT, GAP, mesh_correction, mesh_regime
 from ..drive.ops import SCALAR
+from ..errors import DriveInputError
 from .system import PiecewiseLinearSystem
 from .trajectory import MeshEvent, Trajectory
 
@@ -119,25 +120,25 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     with ``complete=False`` and a ``message`` naming the time and the cause.
     """
     if method not in METHODS:
-        raise ValueError(f"method = {method!r}: expected one of {METHODS}")
+        raise DriveInputError(f"method = {method!r}: expected one of {METHODS}")
     alpha = float(alpha)
     if method == "newmark":
         if alpha != 0.0:
-            raise ValueError(f"alpha = {alpha}: the Newmark method has no alpha, use method='hht'")
+            raise DriveInputError(f"alpha = {alpha}: the Newmark method has no alpha, use method='hht'")
         beta, gamma = 0.25, 0.5
     else:
         if not -1.0 / 3.0 <= alpha <= 0.0:
-            raise ValueError(f"alpha = {alpha}: HHT needs alpha in [-1/3, 0]")
+            raise DriveInputError(f"alpha = {alpha}: HHT needs alpha in [-1/3, 0]")
         beta, gamma = (1.0 - alpha) ** 2 / 4.0, 0.5 - alpha
     if not (t_end > 0 and math.isfinite(t_end)):
-        raise ValueError(f"t_end = {t_end}: expected a positive finite time")
+        raise DriveInputError(f"t_end = {t_end}: expected a positive finite time")
     if not (h > 0 and math.isfinite(h)):
-        raise ValueError(f"h = {h}: expected a positive finite step")
+        raise DriveInputError(f"h = {h}: expected a positive finite step")
     output_every = int(output_every)
     if output_every < 1:
-        raise ValueError(f"output_every = {output_every}: expected >= 1")
+        raise DriveInputError(f"output_every = {output_every}: expected >= 1")
     if max_newton < 1:
-        raise ValueError(f"max_newton = {max_newton}: expected >= 1")
+        raise DriveInputError(f"max_newton = {max_newton}: expected >= 1")
 
     n_steps = max(1, math.ceil(t_end / h * (1.0 - 1e-12)))
     h = t_end / n_steps

@@ -17,8 +17,9 @@ import numpy as np
 
 from ..drive.excitation import ShortCircuitTorque
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_regime
-from ..drive.ops import SCALAR
 from ..drive.model import DriveModel, static_state
+from ..drive.ops import SCALAR
+from ..errors import DriveInputError
 
 MESH_MODELS = ("backlash", "linear")
 
@@ -47,7 +48,7 @@ class PiecewiseLinearSystem:
     def from_model(cls, model: DriveModel, mesh: str = "backlash") -> "PiecewiseLinearSystem":
         """The full 187-DOF system of eq. (27)."""
         if mesh not in MESH_MODELS:
-            raise ValueError(f"mesh = {mesh!r}: expected one of {MESH_MODELS}")
+            raise DriveInputError(f"mesh = {mesh!r}: expected one of {MESH_MODELS}")
         return cls(M=model.M, B=model.B, K=model.K, c=model.mesh.c_G, k_G=model.mesh.k_G, b_G=model.mesh.b_G,
                    u_G=model.mesh.u_G, f_const=model.f0, load_shape=model.torque_shape, torque=model.torque,
                    backlash=mesh == "backlash", y0=model.static_state, f_static=model.f_static,
