@@ -64,7 +64,8 @@ class DriveModel:
                                   f"{ad.creepage_max:g} (adhesion.creepage_max)")
         if not (np.isfinite(speed) and ad.speed_min <= speed <= ad.speed_max):
             raise DriveInputError(f"speed = {speed * 3.6:g} km/h: outside the adhesion characteristic, expected "
-                                  f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h (adhesion.speed_min, speed_max)")
+                                  f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h "
+                                  "(adhesion.speed_min, speed_max)")
         if s0 != op.s0 or speed != op.speed:
             params = replace(params, operating_point=replace(op, s0=s0, speed=speed))
         geom = DriveGeometry.from_parameters(params)

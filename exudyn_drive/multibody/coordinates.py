@@ -35,7 +35,8 @@ def indices_and_signs(geom: DriveGeometry, nodes) -> tuple[np.ndarray, np.ndarra
     return idx, np.concatenate([node_signs(geom, n) for n in nodes])
 
 
-def coordinate_map(mbs, model: DriveModel, nodes: dict, reduced: dict, modal_nodes: dict) -> tuple[np.ndarray, np.ndarray]:
+def coordinate_map(mbs, model: DriveModel, nodes: dict, reduced: dict,
+                   modal_nodes: dict) -> tuple[np.ndarray, np.ndarray]:
     """(P, R) after ``mbs.Assemble()``: q_exu = P q_paper and q_paper = R q_exu.
 
     P is a signed permutation on the nodes (zero rows for auxiliary coordinates); for Craig-Bampton

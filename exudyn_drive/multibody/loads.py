@@ -37,7 +37,8 @@ def add_mesh(builder) -> None:
     an auxiliary coordinate z = c_G^T q (symbolic)."""
     b, model, opt = builder, builder.model, builder.opt
     gm = model.mesh
-    mesh_nodes = sorted({dofs.node_of_index(int(i)) for i in np.nonzero(gm.c_G)[0]}, key=lambda n: int(b.items.nodes[n]))
+    mesh_nodes = sorted({dofs.node_of_index(int(i)) for i in np.nonzero(gm.c_G)[0]},
+                        key=lambda n: int(b.items.nodes[n]))
     midx, _ = indices_and_signs(b.geom, mesh_nodes)
     c13 = (b.signs * gm.c_G)[midx]
     outer = np.outer(c13, c13)
