@@ -18,7 +18,7 @@ from .reference.exact import propagate_exact
 from .reference.run import build_system, run_matrix
 from .results import RunResult
 
-# Paper, sect. 5 and Tab. 1 (seed text shared/seed/000_7712d908c2c3b97f.txt)
+# The seed paper's sect. 5 and Tab. 1
 PAPER = {"n_dof": 187, "blocks": (108, 1, 6, 30, 42), "torque_hz": 90.0, "eig_re_hz": -0.0258, "eig_im_hz": 2.88,
          "zeta": 0.0258 / np.hypot(0.0258, 2.88), "m_suitable": 80, "first_opening_s": 0.08}
 

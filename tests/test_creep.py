@@ -6,7 +6,7 @@ from exudyn_drive.drive.creep import CreepContact, adhesion_law
 
 
 def test_polach_maximum_matches_the_independent_prototype(params):
-    # PARAMETERS.md (independent prototype, same data, dry): max 0.344 at s = 0.0141 at 200 km/h,
+    # an independent prototype with the same data, dry (docs/parameters.md): max 0.344 at s = 0.0141 at 200 km/h,
     # 0.435 at s = 0.033 at 40 km/h.
     law = adhesion_law(params)
     s, mu = law.maximum(200 / 3.6)
@@ -36,7 +36,7 @@ def test_slope_is_the_derivative_of_mu(params, condition, s):
 
 
 def test_kalker_coefficients_at_200_kmh(params):
-    # PARAMETERS.md: at 200 km/h b22 = 2.80e5 N s/m, b23 = 897 N s, b33 = 2.28 N m s
+    # computed independently from Kalker's coefficients (docs/parameters.md): at 200 km/h b22 = 2.80e5 N s/m, b23 = 897 N s, b33 = 2.28 N m s
     c = CreepContact.from_parameters(params, 28)
     assert c.b22 == pytest.approx(2.80e5, rel=0.005)
     assert c.b23 == pytest.approx(897, rel=0.005)
@@ -61,7 +61,7 @@ def test_b11_has_the_sign_of_the_slope(params):
 
 
 def test_creep_force_on_the_wheel_is_the_rail_force_at_the_contact_point(params):
-    # MODEL.md sect. 2: f = [-A, N, T, -T r, -M, -A r] is F at (0, -r, 0) plus the spin moment
+    # docs/model.md sect. 6: f = [-A, N, T, -T r, -M, -A r] is F at (0, -r, 0) plus the spin moment
     c = CreepContact.from_parameters(params, 28)
     f = c.forces(np.array([0.01, 0, 0.02, 0.3, 0.05, 0.1]))
     F = f[:3]

@@ -9,7 +9,7 @@ def test_steady_torque_is_eq_33(model, params):
     g, op = params.gear, params.operating_point
     mu0 = model.contacts[0].mu0
     assert model.torque.M_steady == pytest.approx(2 * mu0 * op.N0 * params.wheel_rail.r * g.r_P / g.r_G)
-    # PARAMETERS.md: 10.9 kN m at s0 = 0.005, 200 km/h with Polach dry
+    # an independent computation (docs/parameters.md): 10.9 kN m at s0 = 0.005, 200 km/h with Polach dry
     assert model.torque.M_steady == pytest.approx(10.9e3, rel=0.01)
 
 

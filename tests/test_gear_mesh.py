@@ -36,7 +36,7 @@ def test_c_G_is_the_gradient_of_d_n_of_eq_11_12(model, params):
     p19 = np.array(params.layout.point_19)
     grad = np.array([(d_n_paper(q0 + h * e, params.gear, p19) - d_n_paper(q0 - h * e, params.gear, p19)) / (2 * h)
                      for e in np.eye(dofs.N_DOF)])
-    # our delta = -d_n (MODEL.md sect. 5)
+    # our delta = -d_n (docs/model.md sect. 5)
     np.testing.assert_allclose(-grad, model.mesh.c_G, atol=1e-9)
     assert np.count_nonzero(np.abs(model.mesh.c_G) > 1e-12) == 13  # q_16, phi_19, q_20
 

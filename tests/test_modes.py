@@ -47,7 +47,7 @@ def test_damped_eigenpairs_have_a_tiny_backward_error(model):
 def test_default_drive_is_stable_and_its_lowest_mode_is_rotor_torsion_with_stator(model):
     low = lowest_oscillatory(damped_modes(model))
     assert low.eigenvalue.real < 0
-    assert 3.0 < low.im_hz < 12.0  # the prototype of PARAMETERS.md: about 7.5 Hz, 12-30 % damping
+    assert 3.0 < low.im_hz < 12.0  # an independent prototype with the same data: 7.5 Hz, 12-30 % (docs/parameters.md)
     assert 0.05 < low.zeta < 0.35
     assert "torsion" in low.label
 

@@ -9,7 +9,7 @@ from exudyn_drive.parameters import ParameterError, data_file, load_parameters, 
 
 
 def test_default_values_arrive_in_si_units(params):
-    # PARAMETERS.md: 200 km/h, backlash 0.3 mm, helix 15 deg, contact a = 8.30 mm
+    # docs/parameters.md: 200 km/h, backlash 0.3 mm, helix 15 deg, contact a = 8.30 mm
     assert params.operating_point.speed == pytest.approx(200 / 3.6)
     assert params.gear.u_G == pytest.approx(0.3e-3)
     assert params.gear.beta == pytest.approx(math.radians(15))
@@ -27,7 +27,7 @@ def test_every_default_entry_has_unit_label_and_source():
 
 
 def test_layout_numbers_of_parameters_md_are_consistent():
-    # Recomputed here from the raw numbers of PARAMETERS.md, not through our loader's checks.
+    # Recomputed here from the raw layout numbers of docs/parameters.md, not through our loader's checks.
     raw = tomllib.loads(data_file("default_drive.toml").read_text())
     lay, gear, rotor = raw["layout"], raw["gear"], raw["rotor"]
     p19 = np.array(lay["point_19"]["value"])
@@ -37,7 +37,7 @@ def test_layout_numbers_of_parameters_md_are_consistent():
     assert math.degrees(math.atan2(dy, dz)) == pytest.approx(gear["gamma"]["value"], abs=0.01)  # 15 deg
     x_pinion = lay["rotor_x_origin"]["value"] - rotor["node_x"]["value"][-1]
     assert x_pinion == pytest.approx(p19[0], abs=1e-9)  # gear plane x_S = -0.45 m
-    # bearings B1 (node 3) at x_S = 0.61 and B2 (node 14) at x_S = -0.31 (PARAMETERS.md)
+    # bearings B1 (node 3) at x_S = 0.61 and B2 (node 14) at x_S = -0.31 (docs/parameters.md)
     assert lay["rotor_x_origin"]["value"] - rotor["node_x"]["value"][2] == pytest.approx(0.61)
     assert lay["rotor_x_origin"]["value"] - rotor["node_x"]["value"][13] == pytest.approx(-0.31)
 

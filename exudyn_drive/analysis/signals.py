@@ -1,4 +1,4 @@
-"""Derived signals (MODEL.md sect. 6): one place, from coordinates and velocities, for every engine.
+"""Derived signals (the paper's Fig. 9-12 quantities and more, docs/model.md sect. 12): one place, from coordinates and velocities, for every engine.
 
 Each signal is a named, unit-carrying time series. "Dynamic" means minus its value in the
 static state before the fault (the paper's Fig. 10-12 plot dynamic quantities).

@@ -1,4 +1,4 @@
-"""Spring-damper couplings between subsystems (paper, sect. 3 and 4; MODEL.md sect. 4).
+"""Spring-damper couplings between subsystems (paper, sect. 3 and 4; docs/model.md sect. 4).
 
 Every coupling is one `Coupling`: a point ``point`` (in S) seen from two nodes, a principal
 frame, and six principal stiffnesses and dampings (three translations, three rotations).
@@ -103,7 +103,7 @@ def rotor_bearings(p: DriveParameters, geom: DriveGeometry) -> list[Coupling]:
 
 
 def silent_blocks(p: DriveParameters, geom: DriveGeometry) -> list[Coupling]:
-    """A, B, C: stator to the bogie frame, K_S,BF = sum T_X^T K_X T_X (MODEL.md sect. 4).
+    """A, B, C: stator to the bogie frame, K_S,BF = sum T_X^T K_X T_X (docs/model.md sect. 4).
 
     Viscous damping from the loss factor at the reference frequency: b = eta k / (2 pi f).
     """
@@ -140,7 +140,7 @@ def primary_suspension(p: DriveParameters, geom: DriveGeometry) -> list[Coupling
 
 
 def track(p: DriveParameters, geom: DriveGeometry) -> list[Coupling]:
-    """Track under each wheel: k_R, b_R from v_28 (v_30) to the ground (MODEL.md sect. 4).
+    """Track under each wheel: k_R, b_R from v_28 (v_30) to the ground (docs/model.md sect. 3, 4).
 
     The track mass m_R is added to the vertical mass of the wheel node in the wheelset block.
     """

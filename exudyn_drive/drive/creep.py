@@ -3,7 +3,7 @@
 Default characteristic: Polach, Wear 258 (2005) 992-1000, with the speed-dependent friction
 coefficient mu = mu_0 [(1 - A) exp(-B w) + A], w = s v the slip velocity, and
 mu(s) = (2 mu / pi) [k_A eps / (1 + (k_A eps)^2) + arctan(k_S eps)],
-eps = (2/3) C pi a^2 b s / (Q mu), C = (3/8) (G / a) C11 (PARAMETERS.md).
+eps = (2/3) C pi a^2 b s / (Q mu), C = (3/8) (G / a) C11 (docs/parameters.md).
 
 Lateral and spin coefficients from Kalker's linear theory, b_ij = f_ij / v with f11 = G a b C11,
 f22 = G a b C22, f23 = G (ab)^1.5 C23, f33 = G (ab)^2 C33 (v in m/s).

@@ -3,7 +3,7 @@
 M(t) = M(s0, v) - M_C(t), M(s0, v) = 2 mu(s0, v) N0 r omega_W / omega_M   (eq. 33)
 M_C(t) = M(s0, v) H(t) + M0 exp(-D Omega t) sin(Omega (t - dt))          (eq. 34)
 so for t >= 0, M(t) = -M0 exp(-D Omega t) sin(Omega (t - dt)); the phase Omega dt that makes
-M(t) continuous at t = 0 satisfies M0 sin(Omega dt) = M(s0, v) (PARAMETERS.md).
+M(t) continuous at t = 0 satisfies M0 sin(Omega dt) = M(s0, v) (docs/parameters.md).
 """
 from __future__ import annotations
 

@@ -1,12 +1,12 @@
 """Gear mesh between pinion (node 16) and gearbox wheel (node 19): eq. (11)-(17), (28)-(32).
 
-Misprints handled (MODEL.md sect. 3): delta_19 of eq. (14) has six entries, derived here
+Misprints handled (docs/model.md sect. 5): delta_19 of eq. (14) has six entries, derived here
 from (11)-(12); the phi_19 coefficient is r_G cos(alpha) cos(beta) (eq. 16, 32), and
 K_P,G = k_G c_G c_G^T follows from E_d = 1/2 k_G d_n^2, which settles eq. (17).
 
 Sign: with this layout the paper's d_n is negative under traction; we use the total mesh
 deformation delta = -d_n = c_G^T q (c_G flipped), so that traction gives delta_st > 0
-(MODEL.md sect. 5). K_P,G is unchanged by the flip.
+(docs/model.md sect. 5). K_P,G is unchanged by the flip.
 """
 from __future__ import annotations
 
@@ -108,7 +108,7 @@ def c_G_paper(g: Gear, geom: DriveGeometry) -> np.ndarray:
 class GearMesh:
     """The mesh on the total normal deformation delta = c_G^T q (eq. 28-29 in total coordinates).
 
-    Force law (MODEL.md sect. 5): F = k_G delta (delta >= 0, contact), 0 (-u_G <= delta < 0,
+    Force law (docs/model.md sect. 5): F = k_G delta (delta >= 0, contact), 0 (-u_G <= delta < 0,
     gap), k_G (delta + u_G) (delta < -u_G, back flank), plus b_G d(delta)/dt in every regime
     (eq. 28, B_P,G constant as in eq. 30). ``linear`` means k_G delta for every delta.
     """

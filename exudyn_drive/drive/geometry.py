@@ -1,6 +1,6 @@
 """Where every node sits and how its coordinates turn into motion in the stator frame S.
 
-Frames (MODEL.md sect. 2): S has its origin at the stator centre of gravity (point 20),
+Frames (docs/model.md sect. 2): S has its origin at the stator centre of gravity (point 20),
 x along the axle, y up, z forward. Hollow shaft, wheelset and gearbox wheel frames are
 parallel to S; the rotor frame RM is S turned half a turn about y, T_S,RM = diag(-1, 1, -1)
 (paper, after eq. 6).

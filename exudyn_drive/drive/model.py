@@ -24,7 +24,7 @@ from .subsystems import (CoordinateMass, FlexibleBody, RigidBody, coordinate_mas
 
 
 def static_state(M: np.ndarray, K: np.ndarray, f: np.ndarray, rigid_mode: np.ndarray) -> np.ndarray:
-    """K y = f on the complement of the rigid mode (psi^T M y = 0), MODEL.md sect. 5."""
+    """K y = f on the complement of the rigid mode (psi^T M y = 0), docs/model.md sect. 8."""
     n = M.shape[0]
     Mpsi = M @ rigid_mode
     A = np.zeros((n + 1, n + 1))
@@ -169,7 +169,7 @@ class DriveModel:
         """The steady loads before the fault: motor torque M(s0, v) and the creep forces f_0."""
         return self.torque.M_steady * self.torque_shape + self.f0
 
-    # ---- rigid-body mode and static state (MODEL.md sect. 5) ----
+    # ---- rigid-body mode and static state (docs/model.md sect. 8) ----
     @cached_property
     def rigid_mode(self) -> np.ndarray:
         """The rolling of the drive chain, M-normalized: rotor phi = 1, the rest phi = r_P / r_G."""

@@ -1,7 +1,7 @@
 """The five mutually isolated subsystems and their matrices (paper, sect. 2, eq. 1-4).
 
 Rotor RM: 15 Rayleigh beam elements on nodes 1-16 (our FE), packet bodies (mass and inertia on
-nodes 6-10, MODEL.md sect. 4), pinion on node 16, rings 17 and 18 as rigid bodies; K_RM also
+nodes 6-10, docs/model.md sect. 3), pinion on node 16, rings 17 and 18 as rigid bodies; K_RM also
 holds the packet inter-body springs and the copper bars (couplings with subsystem ``rotor``).
 Gearbox wheel G: I_G on phi_19. Stator S: rigid body at node 20 (eq. 2). Hollow shaft H and
 wheelset W: beams with rigid discs; the track mass m_R sits on v_28 and v_30.

@@ -5,8 +5,8 @@ Start state
 The run starts from the matrix model's static state ``model.static_state`` at rest, given to
 Exudyn as initial coordinates, not from an Exudyn static solve:
 
-* the conservative system has a rigid-body mode (the drive chain rolling as a whole, MODEL.md
-  sect. 5): the static problem is singular and its solution is fixed only by the side condition
+* the conservative system has a rigid-body mode (the drive chain rolling as a whole, docs/model.md
+  sect. 8): the static problem is singular and its solution is fixed only by the side condition
   psi^T M q = 0, which Exudyn's static solver cannot impose;
 * both engines then start from the same state, so their responses compare without a start
   offset.

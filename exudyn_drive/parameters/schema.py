@@ -2,7 +2,7 @@
 
 Every field carries its SI unit and its check in the dataclass metadata; the loader
 (`load.py`) converts the file's units and applies the checks. Field names follow the
-paper (`k_G`, `u_G`, `r_P`) and PARAMETERS.md.
+paper (`k_G`, `u_G`, `r_P`); the values and their sources: docs/parameters.md.
 """
 from __future__ import annotations
 
@@ -224,7 +224,7 @@ class ShortCircuit:
 
 @dataclass(frozen=True)
 class DriveParameters:
-    """The whole data set of one wheelset drive (PARAMETERS.md)."""
+    """The whole data set of one wheelset drive (docs/parameters.md)."""
 
     meta: Meta
     operating_point: OperatingPoint

@@ -3,7 +3,7 @@
 M y'' + B y' + K y + Delta F(delta) c = f_c + s M(t),   delta = c^T y,
 
 with K the stiffness with the linear mesh, Delta F the backlash correction of eq. (29) in
-total coordinates (MODEL.md sect. 5), f_c the constant loads f_0, s the torque shape of eq.
+total coordinates (docs/model.md sect. 5), f_c the constant loads f_0, s the torque shape of eq.
 (35) and M(t) the motor torque for t >= 0 (eq. 33-34). In each mesh regime the system is
 linear: contact (Delta F = 0), gap (Delta F = -k_G delta: the mesh spring is gone) and back
 flank (Delta F = k_G u_G: a constant load). For the condensed model y = x are the modal
