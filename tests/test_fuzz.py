@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from exudyn_drive.drive.couplings import Coupling
@@ -33,8 +33,7 @@ def test_loader_accepts_a_valid_value_and_names_the_key_of_an_invalid_one(key, v
 @settings(max_examples=40, deadline=None)
 @given(name=st.text(alphabet="abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=12))
 def test_unknown_keys_are_rejected_by_name(name):
-    if name in {"r_P", "r_G", "alpha", "beta", "gamma", "k_G", "beta_G", "u_G"}:
-        return
+    assume(name not in {"r_P", "r_G", "alpha", "beta", "gamma", "k_G", "beta_G", "u_G"})
     with pytest.raises(ParameterError) as e:
         load_parameters(overrides={"gear": {name: 1.0}})
     assert f"'gear.{name}'" in e.value.lines[0] and "unknown parameter" in e.value.lines[0]
@@ -52,13 +51,14 @@ def rotation(q):
 nodes = st.sampled_from([3, 6, 14, 16, 17, 19, 20, 21, 25, 28, 30])
 quat = st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda q: np.linalg.norm(q) > 0.1)
 stiff = st.lists(st.floats(0, 1e10), min_size=6, max_size=6)
+vec3 = st.lists(st.floats(-1, 1), min_size=3, max_size=3)
 
 
 @settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(a=nodes, b=nodes, q=quat, k=stiff, point=st.lists(st.floats(-1, 1), min_size=3, max_size=3))
-def test_any_valid_coupling_is_symmetric_psd_and_free_of_strain_under_rigid_motion(exact_model, a, b, q, k, point):
-    if a == b:
-        return
+@given(a=nodes, b=nodes, q=quat, k=stiff, point=vec3, shift=vec3, turn=vec3)
+def test_any_valid_coupling_is_symmetric_psd_and_free_of_strain_under_rigid_motion(exact_model, a, b, q, k, point,
+                                                                                   shift, turn):
+    assume(a != b)
     F = rotation(q)
     c = Coupling("fuzz", a, b, tuple(point), tuple(map(tuple, F)), tuple(k), tuple(0.01 * x for x in k))
     geom = exact_model.geometry
@@ -67,17 +67,14 @@ def test_any_valid_coupling_is_symmetric_psd_and_free_of_strain_under_rigid_moti
     np.testing.assert_allclose(K, K.T, atol=1e-9 * scale)
     assert np.linalg.eigvalsh(K).min() > -1e-8 * scale
     from test_couplings import rigid_motion
-    rng = np.random.default_rng(len(point))
-    qr = rigid_motion(exact_model, rng.normal(size=3), rng.normal(size=3))
+    qr = rigid_motion(exact_model, np.array(shift), np.array(turn))  # any translation and small rotation
     assert np.abs(c.deformation_matrix(geom) @ qr).max() < 1e-12
 
 
 @settings(max_examples=40, deadline=None)
 @given(k=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6))
 def test_invalid_coupling_stiffness_gives_the_named_error(k):
-    valid = all(math.isfinite(x) and x >= 0 for x in k)
-    if valid:
-        return
+    assume(not all(math.isfinite(x) and x >= 0 for x in k))
     with pytest.raises(ValueError, match="coupling 'fuzz' stiffness"):
         Coupling("fuzz", 3, 20, (0, 0, 0), tuple(map(tuple, np.eye(3))), tuple(k), (0.0,) * 6)
 

@@ -60,11 +60,24 @@ def test_c_G_agrees_with_the_relative_motion_of_the_contact_point(exact_model, p
     np.testing.assert_allclose(-c_geom, model.mesh.c_G, atol=1e-12)
 
 
-def test_K_PG_is_k_G_c_G_c_G_T_rank_one(model, params):
+def test_K_PG_is_the_hessian_of_the_mesh_energy_of_eq_11_12(model, params):
+    """K_P,G from E_d = 1/2 k_G d_n^2 with d_n written straight from eq. (11)-(12): the finite-difference
+    Hessian (on the 13 mesh coordinates and a few others, which must stay zero) settles eq. (17)."""
     K = model.mesh.stiffness_matrix
-    np.testing.assert_allclose(K, params.gear.k_G * np.outer(model.mesh.c_G, model.mesh.c_G))
+    p19 = np.array(params.layout.point_19)
+    k_G = params.gear.k_G
+    idx = np.concatenate([np.nonzero(model.mesh.c_G)[0], [0, 50, 120, 170]])  # mesh coordinates and others
+    h = 1e-5
+
+    def energy(q):
+        return 0.5 * k_G * d_n_paper(q, params.gear, p19) ** 2
+
+    E = np.eye(dofs.N_DOF)
+    H = np.array([[(energy(h * (E[i] + E[j])) - energy(h * (E[i] - E[j])) - energy(h * (E[j] - E[i]))
+                    + energy(-h * (E[i] + E[j]))) / (4 * h * h) for j in idx] for i in idx])
+    np.testing.assert_allclose(K[np.ix_(idx, idx)], H, rtol=1e-6, atol=1e-6 * np.abs(H).max())
     w = np.linalg.eigvalsh(K)
-    assert np.sum(w > 1e-6 * w.max()) == 1 and w.min() > -1e-6 * w.max()
+    assert np.sum(w > 1e-6 * w.max()) == 1 and w.min() > -1e-6 * w.max()  # one spring: rank one
 
 
 def test_traction_presses_the_flanks_with_the_torque_over_r_P(model, params):
