@@ -17,7 +17,8 @@ ENGINES = ("exudyn", "matrix")
 ENGINE_OPTIONS = {
     "matrix": ("solver", "modes", "h"),
     "exudyn": ("h", "mesh_law", "creep", "stator", "rings", "bodies", "cb_modes", "spectral_radius",
-               "track_events", "sparse", "q0"),
+               "track_events", "sparse", "q0", "before_solve", "simulation_settings", "verbose",
+               "exudyn_sensor_dir"),
 }
 
 

@@ -37,6 +37,8 @@ class RunResult:
     complete: bool = True
     message: str = ""
     info: dict = field(default_factory=dict)
+    drive: object | None = None  # Exudyn engine: the ExudynDrive (SC, mbs, items) after the run
+    exudyn_signals: dict | None = None  # Exudyn engine: the paper's quantities from Exudyn's own sensors
 
     @cached_property
     def signals(self) -> list[Signal]:

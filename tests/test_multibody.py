@@ -1,7 +1,6 @@
 """The Exudyn multibody model: inventory, linearization, eigenvalues, short runs against the exact propagator."""
 import contextlib
 import io
-import warnings
 
 import numpy as np
 import pytest
@@ -18,12 +17,6 @@ from exudyn_drive.reference.run import run_matrix  # noqa: E402
 
 PAPER_SIGNALS = ("gear_mesh_force", "silent_block_B_force", "ring_17_packet_torsion", "bearing_B2_radial_force")
 
-
-@pytest.fixture(autouse=True)
-def _quiet():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        yield
 
 
 @pytest.fixture(scope="module")

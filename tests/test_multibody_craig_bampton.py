@@ -2,7 +2,6 @@
 import contextlib
 import importlib.util
 import io
-import warnings
 
 import numpy as np
 import pytest
@@ -144,12 +143,6 @@ def test_bad_reduction_inputs_are_refused(rotor):
 needs_exudyn = pytest.mark.skipif(importlib.util.find_spec("exudyn") is None, reason="exudyn not installed")
 TOL_EIG_CB8 = 1e-6  # lowest 10 damped eigenvalues with 8 fixed-interface modes per body (measured 3.9e-8)
 
-
-@pytest.fixture(autouse=True)
-def _quiet():  # Exudyn's renamed settings
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        yield
 
 
 @pytest.fixture(scope="module")

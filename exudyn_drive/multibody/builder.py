@@ -187,16 +187,21 @@ class DriveBuilder:
             self.generic(f"mass_{cm.name}", [node], M=M)
 
     # ---- couplings ----
-    def _marker(self, name, node, point, body_marker, node_marker) -> int:
-        """A marker at ``point``: on the ground or a rigid body with a local offset, else at the node."""
-        if node == GROUND:
-            return self.add_marker(name, body_marker(bodyNumber=self.items.ground,
-                                                     localPosition=list(map(float, point))))
-        if node in self.rigid_objects:
-            offset = np.asarray(point) - self.geom.positions[node]
-            return self.add_marker(name, body_marker(bodyNumber=self.rigid_objects[node],
-                                                     localPosition=list(map(float, offset))))
-        return self.add_marker(name, node_marker(nodeNumber=self.items.nodes[node]))
+    def _marker(self, name, node, point, rigid: bool, rotation: np.ndarray | None = None) -> int:
+        """A position (or rigid) marker at ``point``: on the ground or a rigid body with a local offset, else
+        at the node; a rigid marker's axes turned by ``rotation`` (its localHT)."""
+        eii = self.eii
+        if node == GROUND or node in self.rigid_objects:
+            body = self.items.ground if node == GROUND else self.rigid_objects[node]
+            offset = np.asarray(point, dtype=float) - (0.0 if node == GROUND else self.geom.positions[node])
+            if not rigid:
+                return self.add_marker(name, eii.MarkerBodyPosition(bodyNumber=body, localPosition=offset.tolist()))
+            ht = self.exu.HT(rotation=np.eye(3) if rotation is None else rotation, translation=offset.tolist())
+            return self.add_marker(name, eii.MarkerBodyRigid(bodyNumber=body, localHT=ht))
+        if not rigid:
+            return self.add_marker(name, eii.MarkerNodePosition(nodeNumber=self.items.nodes[node]))
+        ht = self.exu.HT(rotation=np.eye(3) if rotation is None else rotation, translation=[0.0, 0.0, 0.0])
+        return self.add_marker(name, eii.MarkerNodeRigid(nodeNumber=self.items.nodes[node], localHT=ht))
 
     def _at_point(self, node, point) -> bool:
         """Can ``node`` carry a marker exactly at ``point``?"""
@@ -237,8 +242,8 @@ class DriveBuilder:
     def _cartesian_spring(self, c, p, k, b) -> None:
         """Translational only, in S, with markers on both sides at the point (silent blocks, journals)."""
         eii = self.eii
-        m0 = self._marker(f"{c.name}_0", c.node_b, p, eii.MarkerBodyPosition, eii.MarkerNodePosition)
-        m1 = self._marker(f"{c.name}_1", c.node_a, p, eii.MarkerBodyPosition, eii.MarkerNodePosition)
+        m0 = self._marker(f"{c.name}_0", c.node_b, p, rigid=False)
+        m1 = self._marker(f"{c.name}_1", c.node_a, p, rigid=False)
         self.add_object(c.name, eii.ObjectConnectorCartesianSpringDamper(
             name=c.name, markerNumbers=[m0, m1], stiffness=list(map(float, k[:3])), damping=list(map(float, b[:3]))))
 
@@ -248,17 +253,24 @@ class DriveBuilder:
         # marker 0 defines the frame: the stator (or ground) side, whose axes the principal frame is fixed to
         first, second = (c.node_b, c.node_a) if (c.node_b in self.rigid_objects or c.node_b == GROUND) \
             else (c.node_a, c.node_b)
-        m0 = self._marker(f"{c.name}_0", first, p, eii.MarkerBodyRigid, eii.MarkerNodeRigid)
-        m1 = self._marker(f"{c.name}_1", second, p, eii.MarkerBodyRigid, eii.MarkerNodeRigid)
+        # the marker frames' axes are the principal directions (rows of F): stiffness acts along them
+        m0 = self._marker(f"{c.name}_0", first, p, rigid=True, rotation=F.T)
+        m1 = self._marker(f"{c.name}_1", second, p, rigid=True, rotation=F.T)
         self.add_object(c.name, eii.ObjectConnectorRigidBodySpringDamper(
-            name=c.name, markerNumbers=[m0, m1], stiffness=np.diag(k).tolist(), damping=np.diag(b).tolist(),
-            rotationMarker0=F.T.tolist(), rotationMarker1=F.T.tolist()))
+            name=c.name, markerNumbers=[m0, m1], stiffness=np.diag(k).tolist(), damping=np.diag(b).tolist()))
 
     def _coupling_element(self, c, k, b) -> None:
         """A linear coupling element with the Coupling's own D^T K D and D^T C D over the coupled nodes."""
-        D = c.deformation_matrix(self.geom) * self.signs[None, :]  # d = D_S q_S (the signs are their own inverse)
-        cols = np.nonzero(np.any(D != 0.0, axis=0))[0]
-        cnodes = sorted({dofs.node_of_index(int(i)) for i in cols}, key=lambda n_: int(self.items.nodes[n_]))
-        idx, _ = indices_and_signs(self.geom, cnodes)
-        Dl = D[:, idx]
+        cnodes, Dl = coupling_element_layout(self.model, self.items.nodes, c)
         self.generic(c.name, cnodes, K=Dl.T @ (k[:, None] * Dl), D=Dl.T @ (b[:, None] * Dl))
+
+
+def coupling_element_layout(model: DriveModel, nodes: dict, c) -> tuple[list[int], np.ndarray]:
+    """(nodes, D_l) of a coupling element: the coupled paper nodes in Exudyn node order and the 6 x n
+    deformation matrix on their Exudyn (S-component) coordinates, d = D_l q_l (principal frame)."""
+    geom = model.geometry
+    D = c.deformation_matrix(geom) * paper_to_global(geom)[None, :]  # d = D_S q_S (signs are their own inverse)
+    cols = np.nonzero(np.any(D != 0.0, axis=0))[0]
+    cnodes = sorted({dofs.node_of_index(int(i)) for i in cols}, key=lambda n_: int(nodes[n_]))
+    idx, _ = indices_and_signs(geom, cnodes)
+    return cnodes, D[:, idx]
