@@ -100,9 +100,14 @@ class DampedMode:
 
     @property
     def oscillatory(self) -> bool:
-        return self.eigenvalue.imag > 1e-9 * max(1.0, abs(self.eigenvalue))
+        """A complex pair that oscillates: Im > 0 and a damping ratio below OVERDAMPED_ZETA."""
+        return self.eigenvalue.imag > 1e-9 * max(1.0, abs(self.eigenvalue)) and self.zeta < OVERDAMPED_ZETA
 
 
+# A complex pair damped by more than this counts as overdamped: with the gyroscopic terms on, pairs of the
+# heavily damped modes above about 30 kHz (the proportional damping beta K gives zeta near 1 there) merge
+# into complex pairs of a few Hz with zeta = 1 - 1e-8. Without gyroscopic terms none lies above 0.999.
+OVERDAMPED_ZETA = 0.999
 RIGID_TOL_HZ = 1e-3  # a mode below 1 mHz is a rigid-body mode (the next is near 1 Hz or above)
 
 
@@ -134,7 +139,7 @@ def damped_modes(model: DriveModel, M: np.ndarray | None = None, B: np.ndarray |
     for lk, v in shapes:
         if abs(lk) < 2 * np.pi * RIGID_TOL_HZ:
             name = "rigid: rolling of the drive chain"
-        elif lk.imag <= 1e-9 * max(1.0, abs(lk)):
+        elif not DampedMode(lk, "").oscillatory:
             name = "overdamped: " + label(M, v)
         else:
             name = label(M, v)

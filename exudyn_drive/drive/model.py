@@ -19,8 +19,9 @@ from .creep import AdhesionLaw, CreepContact, adhesion_law
 from .excitation import ShortCircuitTorque, torque_load_shape
 from .gear import GearMesh
 from .geometry import DriveGeometry
-from .subsystems import (CoordinateMass, FlexibleBody, RigidBody, coordinate_masses, flexible_bodies, mass_matrix,
-                         place, rigid_bodies)
+from .subsystems import (CoordinateMass, FlexibleBody, RigidBody, SpinningInertia, coordinate_masses,
+                         flexible_bodies, gyroscopic_matrix, mass_matrix, place, rigid_bodies,
+                         spinning_inertias)
 
 
 def static_state(M: np.ndarray, K: np.ndarray, f: np.ndarray, rigid_mode: np.ndarray) -> np.ndarray:
@@ -45,6 +46,7 @@ class DriveModel:
     bodies: tuple[FlexibleBody, ...]
     rigid: tuple[RigidBody, ...]
     masses: tuple[CoordinateMass, ...]
+    spinning: tuple[SpinningInertia, ...]
     couplings: tuple[Coupling, ...]
     mesh: GearMesh
     contacts: tuple[CreepContact, CreepContact]
@@ -72,7 +74,7 @@ class DriveModel:
         law = adhesion_law(params)
         contacts = tuple(CreepContact.from_parameters(params, n, law) for n in dofs.WHEEL_NODES)
         return cls(params=params, s0=s0, speed=speed, geometry=geom, bodies=flexible_bodies(params),
-                   rigid=rigid_bodies(params), masses=coordinate_masses(params),
+                   rigid=rigid_bodies(params), masses=coordinate_masses(params), spinning=spinning_inertias(params),
                    couplings=tuple(all_couplings(params, geom)), mesh=GearMesh.from_parameters(params.gear, geom),
                    contacts=contacts, torque=ShortCircuitTorque.from_parameters(params, contacts[0].mu0, phase),
                    law=law)
@@ -131,9 +133,19 @@ class DriveModel:
         return self.K_subsystems + self.K_couplings
 
     @cached_property
+    def G(self) -> np.ndarray:
+        """The gyroscopic matrix Omega G at the operating spins (docs/model.md sect. 16); zero when the data
+        switch ``model.gyroscopic`` is off (the paper has none)."""
+        if not self.params.model.gyroscopic:
+            return np.zeros_like(self.M)
+        return gyroscopic_matrix(self.params)
+
+    @cached_property
     def B(self) -> np.ndarray:
-        """B_Sigma(s0, v) of eq. (27) and (38): structure, couplings, mesh and creep."""
-        return self.B_subsystems + self.B_couplings + self.mesh.damping_matrix + self.B_ad
+        """B_Sigma(s0, v) of eq. (27) and (38): structure, couplings, mesh and creep, plus the gyroscopic
+        Omega G when ``model.gyroscopic`` is on (skew-symmetric: it does no work)."""
+        B = self.B_subsystems + self.B_couplings + self.mesh.damping_matrix + self.B_ad
+        return B + self.G if self.params.model.gyroscopic else B
 
     # ---- loads ----
     @cached_property

@@ -37,6 +37,7 @@ class DriveBuilder:
         self.cb_info: dict[str, dict] = {}
         self.rigid_objects: dict[int, int] = {}  # paper node -> ObjectRigidBody (finite-rotation variants)
         self._ground_coordinate_node = None
+        self.gyroscopic = bool(model.params.model.gyroscopic)  # Omega G at the operating spins
 
     # ---- entry point ----
     def build(self) -> DriveItems:
@@ -147,8 +148,9 @@ class DriveBuilder:
                 continue
             mats = body.matrices
             _, signs = indices_and_signs(self.geom, body.nodes)
+            D = body.beta * mats.K + body.gyroscopic_matrix if self.gyroscopic else body.beta * mats.K
             self.generic(body.name, list(body.nodes), M=self.to_S(mats.M, signs), K=self.to_S(mats.K, signs),
-                         D=self.to_S(body.beta * mats.K, signs), use_sparse=self.opt.sparse)
+                         D=self.to_S(D, signs), use_sparse=self.opt.sparse)
 
     def _add_reduced_body(self, body) -> None:
         cb, bnodes = self.reduced[body.name]
@@ -156,6 +158,8 @@ class DriveBuilder:
         sr = np.concatenate([sb, np.ones(cb.n_fixed)])  # S turn of the boundary coordinates only
         Mr, Kr = self.to_S(cb.M, sr), self.to_S(cb.K, sr)
         Dr = body.beta * Kr
+        if self.gyroscopic:
+            Dr = Dr + self.to_S(cb.reduce(body.gyroscopic_matrix), sr)
         if self.opt.sparse:
             Mr, Kr, Dr = csr(Mr), csr(Kr), csr(Dr)
         node_numbers = [self.items.nodes[n_] for n_ in bnodes] + ([self.modal_nodes[body.name]] if cb.n_fixed else [])
@@ -167,13 +171,20 @@ class DriveBuilder:
     def add_rigid_bodies(self) -> None:
         for rb in self.model.rigid:
             kind = self.opt.stator if rb.node == 20 else self.opt.rings
+            spinning = self.gyroscopic and rb.spin != 0.0
+            G = self.to_S(rb.gyroscopic_matrix, indices_and_signs(self.geom, [rb.node])[1]) if spinning else None
             if kind == "linear":  # small rotations: the rigid mass matrix on the body's node
-                self.generic(rb.name, [rb.node], M=rb.mass_matrix)
+                self.generic(rb.name, [rb.node], M=rb.mass_matrix, D=G)
                 continue
             Ixx, Iyy, Izz = rb.inertia  # principal, about the node frame's axes (diagonal to S)
             self.rigid_objects[rb.node] = self.add_object(rb.name, self.eii.ObjectRigidBody(
                 name=rb.name, nodeNumber=self.items.nodes[rb.node], mass=rb.mass,
                 inertia=[Ixx, Iyy, Izz, 0.0, 0.0, 0.0], centerOfMass=[0.0, 0.0, 0.0]))
+            if spinning:  # it does not spin in this model (coordinates are deviations from rolling)
+                self.generic(f"gyroscopic_{rb.name}", [rb.node], D=G)
+        for si in self.model.spinning if self.gyroscopic else ():
+            self.generic(f"gyroscopic_{si.name}", [si.node],
+                         D=self.to_S(si.gyroscopic_matrix, indices_and_signs(self.geom, [si.node])[1]))
 
     # ---- masses on single coordinates: I_G on phi_19, track masses on v_28, v_30 ----
     def add_coordinate_masses(self) -> None:

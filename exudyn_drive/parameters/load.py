@@ -105,6 +105,11 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
     """Check one entry against its field metadata; return the SI value or None."""
     value, unit = entry["value"], entry.get("unit", "")
     check, si_unit = meta["check"], meta["unit"]
+    if check == "bool":
+        if not isinstance(value, bool):
+            errors.append(f"key {name!r} = {_fmt(value)}: expected true or false")
+            return None
+        return value
     if check == "string":
         if not isinstance(value, str):
             errors.append(f"key {name!r} = {_fmt(value)}: expected a string")

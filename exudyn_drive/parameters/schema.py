@@ -29,6 +29,13 @@ class Meta:
 
 
 @dataclass(frozen=True)
+class ModelOptions:
+    """Which physics the model includes beyond the paper's."""
+
+    gyroscopic: bool = field(metadata={"unit": "", "check": "bool"})
+
+
+@dataclass(frozen=True)
 class OperatingPoint:
     s0: float = p("-", "creepage")
     speed: float = p("m/s")
@@ -227,6 +234,7 @@ class DriveParameters:
     """The whole data set of one wheelset drive (docs/parameters.md)."""
 
     meta: Meta
+    model: ModelOptions
     operating_point: OperatingPoint
     wheel_rail: WheelRail
     adhesion: Adhesion
