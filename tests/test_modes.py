@@ -21,8 +21,9 @@ def test_damped_eigenvalues_agree_with_a_generalized_eigensolve(model):
     Z, I = np.zeros((n, n)), np.eye(n)
     lam = sl.eig(np.block([[Z, I], [-model.K, -model.B]]), np.block([[I, Z], [Z, model.M]]), right=False)
     lam = lam[lam.imag > 1e-9 * np.abs(lam)]  # oscillatory pairs (a real one may carry round-off in Im)
-    ours = np.array([m.eigenvalue for m in damped_modes(model) if m.oscillatory])
-    assert len(ours) == len(lam)  # the same number of oscillatory pairs: none missed, none extra
+    # complex pairs, the nearly critically damped ones included (`oscillatory` also asks zeta < 0.999)
+    ours = np.array([m.eigenvalue for m in damped_modes(model) if m.eigenvalue.imag > 1e-9 * abs(m.eigenvalue)])
+    assert len(ours) == len(lam)  # the same number of complex pairs: none missed, none extra
     for l in lam[np.argsort(np.abs(lam))][:40]:  # and the reverse direction
         assert np.min(np.abs(ours - l)) < 3e-6 * abs(l)
     for l in ours[:40]:
