@@ -5,7 +5,7 @@ import pytest
 from exudyn_drive.drive import DriveModel
 from exudyn_drive.studies.stability import (boundary_rows, eigen_summary, stability_boundary, stability_map,
                                             stability_point)
-from exudyn_drive.studies.sweep import read_csv
+from exudyn_drive.studies.store import read_csv
 
 SPEEDS = [80.0, 200.0]
 S0 = [float(x) for x in np.geomspace(0.006, 0.05, 10)]  # grid ratio 1.27

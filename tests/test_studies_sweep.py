@@ -9,8 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from exudyn_drive.studies.sweep import (Case, SweepConfig, case_id, case_spec, grid, read_csv, run_sweep,
-                                        sweep_throughput, write_case)
+from exudyn_drive.studies.cases import Case, SweepConfig, case_id, case_spec, grid
+from exudyn_drive.studies.loadmap import evaluate_load
+from exudyn_drive.studies.store import read_csv, write_case
+from exudyn_drive.studies.sweep import run_sweep
+from exudyn_drive.studies.throughput import benchmark_cases, sweep_throughput
 
 SPEEDS = [120.0, 200.0]
 S0 = [0.004, 0.008, 0.012]
@@ -25,7 +28,7 @@ def _rows_by_point(rows):
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     out = tmp_path_factory.mktemp("serial")
-    rep = run_sweep(grid(SPEEDS, S0), CONFIG, out, workers=1, progress=False, log=None)
+    rep = run_sweep(grid(SPEEDS, S0), CONFIG, evaluate_load, out, workers=1, progress=False, log=None)
     assert rep.complete and len(rep.computed) == 6 and not rep.failed
     return rep
 
@@ -56,9 +59,9 @@ def test_serial_rows_have_units_and_events(serial):
 
 
 def test_process_pool_matches_serial(serial, tmp_path):
-    rep = run_sweep(grid(SPEEDS, S0), CONFIG, tmp_path, workers=2, progress=False, log=None)
+    rep = run_sweep(grid(SPEEDS, S0), CONFIG, evaluate_load, tmp_path, workers=2, progress=False, log=None)
     assert rep.complete and len(rep.computed) == 6
-    pids = {json.loads(p.read_text())["pid"] for p in (tmp_path / "cases").glob("*.json")}
+    pids = {json.loads(p.read_text())["pid"] for p in (tmp_path / "cases").glob("[!.]*.json")}
     assert os.getpid() not in pids  # computed in the workers
     _assert_same(serial.rows, rep.rows)
 
@@ -66,7 +69,7 @@ def test_process_pool_matches_serial(serial, tmp_path):
 def test_dask_local_cluster_matches_serial(serial, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
-        rep = run_sweep(grid(SPEEDS, S0), CONFIG, tmp_path, cluster=f"dask:{lc.scheduler_address}",
+        rep = run_sweep(grid(SPEEDS, S0), CONFIG, evaluate_load, tmp_path, cluster=f"dask:{lc.scheduler_address}",
                         progress=False, log=None)
     assert rep.complete and len(rep.computed) == 6
     _assert_same(serial.rows, rep.rows)
@@ -74,9 +77,9 @@ def test_dask_local_cluster_matches_serial(serial, tmp_path):
 
 def test_restart_computes_only_missing_cases(serial, tmp_path):
     cases = grid(SPEEDS, S0)
-    first = run_sweep(cases, CONFIG, tmp_path, max_cases=2, progress=False, log=None)  # "killed" after 2 cases
+    first = run_sweep(cases, CONFIG, evaluate_load, tmp_path, max_cases=2, progress=False, log=None)  # "killed" after 2 cases
     assert len(first.computed) == 2 and len(first.missing) == 4 and not first.complete
-    files = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "cases").glob("*.json")}
+    files = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "cases").glob("[!.]*.json")}
     assert len(files) == 2
     # a half-written temporary file of the killed run and a corrupt case file must not count
     (tmp_path / "cases" / ".stray.tmp").write_text("{")
@@ -84,15 +87,21 @@ def test_restart_computes_only_missing_cases(serial, tmp_path):
     corrupt = next(i for i in ids if f"{i}.json" not in files)
     (tmp_path / "cases" / f"{corrupt}.json").write_text('{"spec": ')
     time.sleep(0.01)
-    second = run_sweep(cases, CONFIG, tmp_path, progress=False, log=None)
+    second = run_sweep(cases, CONFIG, evaluate_load, tmp_path, progress=False, log=None)
     assert sorted(second.skipped) == sorted(Path(n).stem for n in files)
     assert sorted(second.computed) == sorted(set(ids) - {Path(n).stem for n in files})
     assert second.complete
     for name, mtime in files.items():  # the finished cases were not rewritten
         assert (tmp_path / "cases" / name).stat().st_mtime_ns == mtime
     _assert_same(serial.rows, second.rows)
-    third = run_sweep(cases, CONFIG, tmp_path, progress=False, log=None)
+    third = run_sweep(cases, CONFIG, evaluate_load, tmp_path, progress=False, log=None)
     assert third.computed == [] and len(third.skipped) == 6
+    # resume=False (--overwrite): every case computed again and its file replaced, the same rows
+    fourth = run_sweep(cases, CONFIG, evaluate_load, tmp_path, resume=False, progress=False, log=None)
+    assert fourth.skipped == [] and sorted(fourth.computed) == sorted(ids)
+    for name, mtime in files.items():
+        assert (tmp_path / "cases" / name).stat().st_mtime_ns != mtime
+    _assert_same(serial.rows, fourth.rows)
 
 
 def test_other_options_are_other_cases(serial, tmp_path):
@@ -102,16 +111,17 @@ def test_other_options_are_other_cases(serial, tmp_path):
     spec_b = case_spec(c, SweepConfig(kind="load", modes=60, t_end=0.05))
     assert case_id(spec_a) != case_id(spec_b)
     # a file under this id but holding another spec is recomputed
-    rec = json.loads(next((serial.out / "cases").glob("*.json")).read_text())
+    rec = json.loads(next((serial.out / "cases").glob("[!.]*.json")).read_text())
     write_case(tmp_path / "cases" / f"{case_id(spec_b)}.json", rec)
-    rep = run_sweep([c], SweepConfig(kind="load", modes=60, t_end=0.05), tmp_path, progress=False, log=None)
+    rep = run_sweep([c], SweepConfig(kind="load", modes=60, t_end=0.05), evaluate_load, tmp_path, progress=False,
+                    log=None)
     assert rep.computed == [case_id(spec_b)]
 
 
 def test_killed_process_resumes_without_loss(tmp_path):
     """SIGKILL a real sweep process mid-way; the rerun computes exactly the missing cases."""
     speeds, s0 = ["80", "160"], ["0.003", "0.006", "0.009", "0.012"]
-    cmd = [sys.executable, "-m", "exudyn_drive.cli", "sweep", "--speeds-kmh", *speeds, "--s0", *s0,
+    cmd = [sys.executable, "-m", "exudyn_drive.cli", "sweep", "--speed-kmh", *speeds, "--s0", *s0,
            "--t-end", "0.2", "--modes", "80", "--out", str(tmp_path), "--no-progress"]
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -119,44 +129,61 @@ def test_killed_process_resumes_without_loss(tmp_path):
     deadline = time.time() + 60
     try:
         while time.time() < deadline and proc.poll() is None:
-            if cases_dir.is_dir() and len(list(cases_dir.glob("*.json"))) >= 2:
+            if cases_dir.is_dir() and len(list(cases_dir.glob("[!.]*.json"))) >= 2:
                 break
             time.sleep(0.01)
         assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.stderr.read().decode()[-500:]}"
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=30)
-    finished = {p.stem: p.stat().st_mtime_ns for p in cases_dir.glob("*.json")}
+    # finished cases only: a kill while a case is written leaves its hidden temporary file .tmp-*.json
+    finished = {p.stem: p.stat().st_mtime_ns for p in cases_dir.glob("[!.]*.json")}
     assert 2 <= len(finished) < 8
     cases = grid([float(v) for v in speeds], [float(s) for s in s0])
-    rep = run_sweep(cases, SweepConfig(kind="load", modes=80, t_end=0.2), tmp_path, progress=False, log=None)
+    rep = run_sweep(cases, SweepConfig(kind="load", modes=80, t_end=0.2), evaluate_load, tmp_path, progress=False,
+                    log=None)
     assert sorted(rep.skipped) == sorted(finished)  # none recomputed ...
     assert len(rep.computed) == 8 - len(finished) and rep.complete  # ... none lost
-    assert {p.stem: p.stat().st_mtime_ns for p in cases_dir.glob("*.json") if p.stem in finished} == finished
+    assert {p.stem: p.stat().st_mtime_ns for p in cases_dir.glob("[!.]*.json") if p.stem in finished} == finished
     assert len(read_csv(tmp_path / "results.csv")) == 8
 
 
-def test_failing_case_is_reported_not_written(tmp_path, monkeypatch):
-    import exudyn_drive.studies.sweep as sw
-
-    real = sw.evaluate
+def test_failing_case_is_reported_not_written(tmp_path):
     calls = []
 
     def flaky(spec):
         calls.append(spec["s0"])
         if spec["s0"] == 0.008:
             raise RuntimeError("injected failure")
-        return real(spec)
+        return evaluate_load(spec)
 
-    monkeypatch.setattr(sw, "evaluate", flaky)
-    rep = run_sweep(grid([200.0], S0), CONFIG, tmp_path, progress=False, log=None)
+    rep = run_sweep(grid([200.0], S0), CONFIG, flaky, tmp_path, progress=False, log=None)
+    assert sorted(calls) == sorted(S0)
     assert len(rep.computed) == 2 and len(rep.failed) == 1 and "injected failure" in next(iter(rep.failed.values()))
-    assert len(list((tmp_path / "cases").glob("*.json"))) == 2
-    monkeypatch.setattr(sw, "evaluate", real)
-    rep2 = run_sweep(grid([200.0], S0), CONFIG, tmp_path, progress=False, log=None)
+    assert len(list((tmp_path / "cases").glob("[!.]*.json"))) == 2
+    rep2 = run_sweep(grid([200.0], S0), CONFIG, evaluate_load, tmp_path, progress=False, log=None)
     assert len(rep2.computed) == 1 and rep2.complete
 
 
-def test_throughput_is_positive():
-    rate = sweep_throughput(4, 2, t_end=0.05)
-    assert 0 < rate < 1000
+def test_an_evaluator_of_another_kind_fails_every_case_by_name(tmp_path):
+    rep = run_sweep([Case(200.0, 0.005)], SweepConfig(kind="stability", modes=None), evaluate_load, tmp_path,
+                    progress=False, log=None)
+    assert rep.computed == [] and "the load evaluator computes 'load' cases" in next(iter(rep.failed.values()))
+
+
+def test_benchmark_cases_are_distinct_operating_points():
+    for n in (1, 7, 40, 400):
+        cases = benchmark_cases(n)
+        assert len(cases) == n == len({(c.speed_kmh, c.s0) for c in cases})
+    assert {c.speed_kmh for c in benchmark_cases(400)} == {40.0, 80.0, 120.0, 160.0, 200.0}
+
+
+def test_throughput_counts_the_cases_computed_in_the_workers_over_the_wall_time():
+    d = sweep_throughput(4, 2, t_end=0.05, details=True)
+    assert d["n_cases"] == 4 and len(d["case_s"]) == 4  # every case computed (none reused, none failed)
+    assert d["cases_per_s"] == pytest.approx(4 / d["wall_s"], rel=1e-12)
+    # computed in the pool's processes, never in this one, by at most 2 of them
+    assert os.getpid() not in d["worker_pids"] and 1 <= len(d["worker_pids"]) <= 2
+    # two workers cannot compute more case time than twice the wall time of the sweep
+    assert sum(d["case_s"].values()) <= 2 * d["wall_s"]
+    assert d["mean_case_s"] == pytest.approx(sum(d["case_s"].values()) / 4)

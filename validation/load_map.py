@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from exudyn_drive.studies.loadmap import load_map
-from exudyn_drive.studies.sweep import sweep_throughput
+from exudyn_drive.studies.throughput import sweep_throughput
 
 
 def main(out: Path) -> None:

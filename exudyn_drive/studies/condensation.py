@@ -5,29 +5,30 @@ import io
 from pathlib import Path
 from typing import Callable
 
-
-from ..drive.model import DriveModel
-from ..reference.exact import propagate_exact
-from ..reference.run import build_system
-from ..files import save_figure_atomic, write_atomic
 from ..analysis.condensation import error_39
+from ..api import simulate
+from ..drive.model import DriveModel
+from ..files import save_figure_atomic, write_atomic
+from .mapplot import pyplot
 
 DEFAULT_MODES = (20, 30, 40, 50, 60, 70, 80, 90, 100, 120, 140, 160, 180, 187)
 
 
-def condensation_errors(model: DriveModel, modes=DEFAULT_MODES, horizons=(0.05, 0.1, 0.2), h: float = 1e-4,
-                        progress: Callable[[str], None] | None = None) -> list[dict]:
-    """Rows {m, T, delta_paper, delta_peak} for the linear mesh (as the paper's Fig. 8)."""
+def condensation_errors(model: DriveModel, modes=DEFAULT_MODES, horizons=(0.05, 0.1, 0.2),
+                        output_step: float = 1e-4, progress: Callable[[str], None] | None = None) -> list[dict]:
+    """Rows {m, T, delta_paper, delta_peak} for the linear mesh (as the paper's Fig. 8).
+
+    Full and condensed models on the matrix engine's exact propagator, output every ``output_step`` [s];
+    the error (39) compares the 187 coordinates q of both.
+    """
     t_end = max(horizons)
-    full = propagate_exact(build_system(model, "linear"), t_end, h)
+    full = simulate(model, "matrix", "linear", t_end=t_end, output_step=output_step)
     rows = []
     for k, m in enumerate(modes):
-        system = build_system(model, "linear", modes=m)
-        tr = propagate_exact(system, t_end, h)
-        q_m = system.full(tr.y)
+        q_m = simulate(model, "matrix", "linear", t_end=t_end, output_step=output_step, modes=m).q
         for T in horizons:
             sel = full.t <= T + 1e-12
-            err = error_39(full.y[:, sel], q_m[:, sel])
+            err = error_39(full.q[:, sel], q_m[:, sel])
             rows.append({"m": m, "T": T, "delta_paper": err["paper"], "delta_peak": err["peak"]})
         if progress:
             progress(f"  [{k + 1}/{len(modes)}] m = {m}: Delta(T = {t_end:g} s) = {rows[-1]['delta_peak']:.3e} (peak form)")
@@ -47,11 +48,7 @@ def smallest_adequate_m(rows: list[dict], T: float, accuracy: float, key: str = 
 def condensation_study(model: DriveModel, out: Path, modes=None, horizons=(0.05, 0.1, 0.2), accuracy: float = 0.01,
                        progress: Callable[[str], None] | None = None) -> list[Path]:
     """Write condensation.csv, condensation.png and condensation.md (the Fig. 8 study)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     modes = tuple(modes or DEFAULT_MODES)
     horizons = tuple(sorted(horizons))
     if progress:

@@ -1,7 +1,8 @@
 """Dynamic-load map: peaks of the drive's loads and the mesh events over speed x creepage x phase.
 
-Each case simulates the short circuit at (v, s0) with the given fault phase (default: the
-condensed model with 120 master modes (sweep.DEFAULT_MODES), the exact propagator, backlash mesh, 0.2 s) and records
+Each case simulates the short circuit at (v, s0) with the given fault phase through
+`api.simulate` (default: the condensed model with 120 master modes (`cases.DEFAULT_MODES`), the
+exact propagator, backlash mesh, 0.2 s, output every 1e-4 s) and records
 the peak of |signal| and its time for the gear mesh force, the silent-block forces A, B, C, the
 bearing B1/B2 radial forces (dynamic parts), the ring-17/packet torsion, and the disc- and
 claw-clutch torques; the dynamic factor peak / |value at t = 0| for the mesh force and the
@@ -16,9 +17,14 @@ from typing import Callable
 
 import numpy as np
 
+from ..api import simulate
 from ..drive.gear import GAP
-from .stability import adhesion_maximum_curve, grid_of, heatmap
-from .sweep import Case, SweepConfig, SweepReport, _parameters, grid, run_sweep, write_csv
+from ..errors import DriveInputError
+from ..files import save_figure_atomic
+from .cases import Case, SweepConfig, grid, model_of, parameters_of
+from .mapplot import adhesion_maximum_curve, grid_of, heatmap, pyplot
+from .store import write_csv
+from .sweep import SweepReport, run_sweep
 
 DEFAULT_SPEEDS_KMH = (40.0, 80.0, 120.0, 160.0, 200.0)
 DEFAULT_S0_RANGE = (0.002, 0.05, 20)  # MIN, MAX, N of the log-spaced creepages
@@ -73,6 +79,22 @@ def load_metrics(result, spec: dict) -> dict:
     return row
 
 
+def simulate_case(spec: dict):
+    """The `RunResult` of a load case (`cases.case_spec` of kind "load") through `api.simulate`."""
+    options = {"solver": spec["solver"], "modes": spec["modes"]} if spec["engine"] == "matrix" else {}
+    if spec["h"] is not None:  # the integration step of Exudyn or the implicit solver
+        options["h"] = spec["h"]
+    return simulate(model_of(spec), engine=spec["engine"], mesh=spec["mesh"], t_end=spec["t_end"],
+                    output_step=spec["output_step"], **options)
+
+
+def evaluate_load(spec: dict) -> dict:
+    """The sweep's evaluator of a load case: simulate it, return its row (`load_metrics`)."""
+    if spec.get("kind") != "load":
+        raise DriveInputError(f"case kind {spec.get('kind')!r}: the load evaluator computes 'load' cases")
+    return load_metrics(simulate_case(spec), spec)
+
+
 def worst_cases(rows: list[dict]) -> list[dict]:
     """Per quantity the worst case (largest peak; earliest mesh opening; most impacts) and where.
 
@@ -109,13 +131,7 @@ def _worst(rows: list[dict]) -> list[dict]:
 
 def plot_load_maps(rows: list[dict], params, fig_dir: Path, title_suffix: str) -> list[Path]:
     """One PNG per quantity (one panel per fault phase), the worst case starred, s_max(v) dashed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..files import save_figure_atomic
-
+    plt = pyplot()
     phases = list(dict.fromkeys(r["phase_requested [-]"] for r in rows))
     speeds = np.array(sorted({r["speed [km/h]"] for r in rows}))
     curve = adhesion_maximum_curve(params, speeds)
@@ -146,24 +162,22 @@ def plot_load_maps(rows: list[dict], params, fig_dir: Path, title_suffix: str) -
 
 def load_map(speeds_kmh=DEFAULT_SPEEDS_KMH, s0=DEFAULT_S0, phases=(None,), out: str | Path = "out/load_map",
              config: SweepConfig | None = None, workers: int = 1, cluster: str = "local", figures: bool = True,
-             progress: bool = True, max_cases: int | None = None,
+             progress: bool = True, max_cases: int | None = None, resume: bool = True,
              log: Callable[[str], None] | None = print) -> tuple[SweepReport, list[Path]]:
     """Run the load sweep; write load_map.csv, worst_cases.csv and figures/load_map_*.png."""
     out = Path(out)
     config = config or SweepConfig(kind="load")
     cases: list[Case] = grid(speeds_kmh, s0, phases)
-    rep = run_sweep(cases, config, out, workers=workers, cluster=cluster, progress=progress, max_cases=max_cases,
-                    log=log)
+    rep = run_sweep(cases, config, evaluate_load, out, workers=workers, cluster=cluster, progress=progress,
+                    max_cases=max_cases, resume=resume, log=log)
     rows = rep.rows
     paths = [write_csv(out / "load_map.csv", rows)]
     if rows:
         paths.append(write_csv(out / "worst_cases.csv", worst_cases(rows)))
     if figures and rows:
-        import json
-
-        params = _parameters(json.dumps(config.overrides or {}, sort_keys=True))
         how = (f"{config.engine} engine, {'full 187 DOF' if config.modes is None else f'{config.modes} modes'}, "
                + (f"{config.solver} solver, " if config.engine == "matrix" else "") + f"{config.mesh} mesh, "
                f"{config.t_end:g} s")
-        paths += plot_load_maps(rows, params, out / "figures", f"\n({config.params_name} data; {how})")
+        paths += plot_load_maps(rows, parameters_of(config.overrides), out / "figures",
+                                f"\n({config.params_name} data; {how})")
     return rep, paths

@@ -40,10 +40,14 @@ from typing import Callable
 
 import numpy as np
 
-
 from ..analysis.modes import DampedMode, damped_modes
 from ..drive.model import DriveModel
-from .sweep import Case, SweepConfig, SweepReport, _parameters, grid, read_csv, run_sweep, write_csv
+from ..errors import DriveInputError
+from ..files import save_figure_atomic
+from .cases import Case, SweepConfig, grid, model_of, parameters_of
+from .mapplot import adhesion_maximum_curve, grid_of, heatmap, pyplot
+from .store import write_csv
+from .sweep import SweepReport, run_sweep
 
 DEFAULT_SPEEDS_KMH = (40.0, 80.0, 120.0, 160.0, 200.0)
 DEFAULT_S0_RANGE = (0.002, 0.1, 40)  # MIN, MAX, N of the log-spaced creepages
@@ -63,7 +67,7 @@ def eigen_summary(model: DriveModel) -> dict:
             "rigid": modes[rigid]}
 
 
-def stability_point(model: DriveModel, modes: int | None = None) -> dict:
+def stability_point(model: DriveModel) -> dict:
     """One row of the stability map (CSV headers with units)."""
     v = model.speed
     law = model.law
@@ -82,6 +86,13 @@ def stability_point(model: DriveModel, modes: int | None = None) -> dict:
         "oscillatory_unstable [-]": int(least.zeta < 0),
         "rolling_angle_eigenvalue [1/s]": abs(e["rigid"].eigenvalue),
     }
+
+
+def evaluate_stability(spec: dict) -> dict:
+    """The sweep's evaluator of a stability case (`cases.case_spec` of kind "stability"): its row."""
+    if spec.get("kind") != "stability":
+        raise DriveInputError(f"case kind {spec.get('kind')!r}: the stability evaluator computes 'stability' cases")
+    return stability_point(model_of(spec))
 
 
 def _real_part(params, speed_kmh: float, s0: float, oscillatory: bool) -> float:
@@ -124,71 +135,11 @@ def boundary_rows(rows: list[dict]) -> list[dict]:
     return out
 
 
-# ---------------------------------------------------------------- figures (shared with the load map)
-def _edges(x: np.ndarray, log: bool) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.size == 1:
-        return np.array([x[0] / 1.2, x[0] * 1.2]) if log else np.array([x[0] - 10, x[0] + 10])
-    y = np.log(x) if log else x
-    mid = 0.5 * (y[1:] + y[:-1])
-    e = np.concatenate([[y[0] - (mid[0] - y[0])], mid, [y[-1] + (y[-1] - mid[-1])]])
-    return np.exp(e) if log else e
-
-
-def grid_of(rows: list[dict], key: str, **fixed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """speeds (ascending), s0 (ascending), Z[speed, s0] of ``key`` (NaN where absent)."""
-    rs = [r for r in rows if all(r.get(k) == v for k, v in fixed.items())]
-    v = np.array(sorted({r["speed [km/h]"] for r in rs}))
-    s = np.array(sorted({r["s0 [-]"] for r in rs}))
-    Z = np.full((v.size, s.size), np.nan)
-    iv = {x: i for i, x in enumerate(v)}
-    js = {x: j for j, x in enumerate(s)}
-    for r in rs:
-        val = r.get(key)
-        Z[iv[r["speed [km/h]"]], js[r["s0 [-]"]]] = np.nan if val is None or isinstance(val, str) else val
-    return v, s, Z
-
-
-def adhesion_maximum_curve(params, speeds_kmh: np.ndarray, n: int = 60) -> tuple[np.ndarray, np.ndarray]:
-    """(speed [km/h], s_max(v)) on a fine speed grid covering the map."""
-    from ..drive.creep import adhesion_law
-
-    law = adhesion_law(params)
-    lo, hi = float(np.min(speeds_kmh)), float(np.max(speeds_kmh))
-    pad = 0.5 * (hi - lo) / max(1, len(speeds_kmh) - 1) if hi > lo else 10.0
-    vv = np.linspace(max(1.0, lo - pad), hi + pad, n)
-    return vv, np.array([law.maximum(x / 3.6)[0] for x in vv])
-
-
-def heatmap(ax, v: np.ndarray, s: np.ndarray, Z: np.ndarray, cbar_label: str, curve=None, **kw):
-    """Z over s0 (log x) and speed (y); the adhesion maximum s_max(v) as a dashed line."""
-    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
-
-    mesh = ax.pcolormesh(_edges(s, True), _edges(v, False), Z, shading="flat", **kw)
-    ax.set_xscale("log")
-    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
-    ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.set(xlabel="creepage before the fault s0 [-]", ylabel="speed v [km/h]")
-    if curve is not None:
-        ax.plot(curve[1], curve[0], "w--", lw=1.6)
-        ax.plot(curve[1], curve[0], "k--", lw=0.8, label="adhesion maximum s_max(v)")
-    ax.set_xlim(_edges(s, True)[[0, -1]])
-    ax.set_ylim(_edges(v, False)[[0, -1]])
-    cb = ax.figure.colorbar(mesh, ax=ax)
-    cb.set_label(cbar_label)
-    return mesh
-
-
 def plot_stability(rows: list[dict], params, path: Path, title: str) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Both heat maps (largest real part, least damping ratio), the unstable region hatched."""
+    plt = pyplot()
     from matplotlib.colors import SymLogNorm, TwoSlopeNorm
     from matplotlib.patches import Patch
-
-    from ..files import save_figure_atomic
 
     v, s, re = grid_of(rows, "max_real_part [1/s]")
     _, _, zeta = grid_of(rows, "least_damping_ratio [-]")
@@ -226,30 +177,21 @@ def plot_stability(rows: list[dict], params, path: Path, title: str) -> Path:
 def stability_map(speeds_kmh=DEFAULT_SPEEDS_KMH, s0=DEFAULT_S0, out: str | Path = "out/stability",
                   overrides: dict | None = None, params_name: str = "default", workers: int = 1,
                   cluster: str = "local", figures: bool = True, progress: bool = True, max_cases: int | None = None,
-                  log: Callable[[str], None] | None = print) -> tuple[SweepReport, list[Path]]:
+                  resume: bool = True, log: Callable[[str], None] | None = print) -> tuple[SweepReport, list[Path]]:
     """Compute the map through the sweep engine; write stability_map.csv, stability_boundary.csv, .png."""
     out = Path(out)
     cases: list[Case] = grid(speeds_kmh, s0)
-    rep = run_sweep(cases, SweepConfig(kind="stability", modes=None, overrides=overrides, params_name=params_name),
-                    out, workers=workers, cluster=cluster, progress=progress, max_cases=max_cases, log=log)
+    config = SweepConfig(kind="stability", modes=None, overrides=overrides, params_name=params_name)
+    rep = run_sweep(cases, config, evaluate_stability, out, workers=workers, cluster=cluster, progress=progress,
+                    max_cases=max_cases, resume=resume, log=log)
     rows = sorted(rep.rows, key=lambda r: (r["speed [km/h]"], r["s0 [-]"]))
     paths = [write_csv(out / "stability_map.csv", rows)]
     if rows:
         paths.append(write_csv(out / "stability_boundary.csv", boundary_rows(rows)))
     if figures and rows:
-        params = _parameters(_overrides_json(overrides))
+        params = parameters_of(overrides)
         paths.append(plot_stability(rows, params, out / "stability_map.png",
                                     f"Stability of the linearized drive, eq. (27) ({params_name} data, "
                                     f"N0 = {params.operating_point.N0:g} N): {len(set(r['speed [km/h]'] for r in rows))}"
                                     f" speeds x {len(set(r['s0 [-]'] for r in rows))} creepages"))
     return rep, paths
-
-
-def _overrides_json(overrides: dict | None) -> str:
-    import json
-
-    return json.dumps(overrides or {}, sort_keys=True)
-
-
-def read_map(path: str | Path) -> list[dict]:
-    return read_csv(Path(path))
