@@ -1,7 +1,9 @@
-"""Command line: ``exudyn-drive run | validate | modes | condensation | bench | sweep | stability-map | load-map | params``.
+"""Command line: ``exudyn-drive [--debug] run | validate | modes | condensation | bench | sweep | stability-map | load-map | params``.
 
-A user error (bad parameter file, bad option) prints one line per problem and exits with
-status 2; ``--debug`` shows the traceback instead.
+Bad input (an option, a parameter file, an output folder: a `DriveInputError`) prints one line
+per problem and exits with status 2; ``exudyn-drive --debug ...`` shows the traceback instead.
+Any other exception is a bug and keeps its traceback. The options shared by the commands are
+those of `studies.options` (one name, meaning and default each).
 """
 from __future__ import annotations
 
@@ -10,20 +12,12 @@ import json
 import sys
 from pathlib import Path
 
-from .parameters import ParameterError, load_parameters, parameter_table
-from .files import OutputError
+from .errors import DriveInputError
+from .parameters import load_parameters, parameter_table
+from .studies.cases import N_DOF, check_simulation, integration_step, uses_h
+from .studies.options import add_h, add_operating_point, add_output, add_simulation, output_step, resolve_modes
 
-
-class UserError(Exception):
-    """An error in what the user gave: printed as one line, exit status 2."""
-
-
-def _add_common(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--params", type=Path, metavar="FILE",
-                    help="parameter file (TOML) overriding the default data; only the keys it names")
-    sp.add_argument("--s0", type=float, help="longitudinal creepage before the fault (default: from the data)")
-    sp.add_argument("--speed-kmh", type=float, help="forward speed in km/h (default: from the data)")
-    sp.add_argument("--debug", action="store_true", help="show tracebacks")
+ENGINE_NAMES = {"exudyn": "Exudyn", "matrix": "matrix"}
 
 
 def _model(args: argparse.Namespace):
@@ -32,11 +26,11 @@ def _model(args: argparse.Namespace):
     params = load_parameters(args.params)
     ad = params.adhesion
     if args.s0 is not None and not 0 < args.s0 <= ad.creepage_max:
-        raise UserError(f"option --s0 = {args.s0:g}: outside the adhesion characteristic, expected "
-                        f"0 < s0 <= {ad.creepage_max:g}")
+        raise DriveInputError(f"option --s0 = {args.s0:g}: outside the adhesion characteristic, expected "
+                              f"0 < s0 <= {ad.creepage_max:g}")
     if args.speed_kmh is not None and not ad.speed_min * 3.6 <= args.speed_kmh <= ad.speed_max * 3.6:
-        raise UserError(f"option --speed-kmh = {args.speed_kmh:g}: outside the adhesion characteristic, expected "
-                        f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h")
+        raise DriveInputError(f"option --speed-kmh = {args.speed_kmh:g}: outside the adhesion characteristic, "
+                              f"expected {ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h")
     speed = None if args.speed_kmh is None else args.speed_kmh / 3.6
     model = DriveModel.build(params, s0=args.s0, speed=speed)
     if model.on_falling_branch:
@@ -72,48 +66,49 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_options(args: argparse.Namespace) -> dict:
+    """``run``'s options as `api.simulate` keywords (engine, mesh, t_end, output_step, ...), checked."""
+    from .api import ENGINE_OPTIONS
+
+    step = output_step(args.rate, args.t_end)
+    engine, solver = args.engine, args.solver or "exact"
+    modes = resolve_modes(args.modes, engine, None)
+    check_simulation(engine, args.mesh, solver, modes, args.t_end, step, args.h)
+    if args.cb_modes is not None and args.cb_modes < 0:
+        raise DriveInputError(f"option --cb-modes = {args.cb_modes}: expected a number of modes >= 0")
+    exudyn_only = {"mesh_law": ("--mesh-law", args.mesh_law), "creep": ("--creep", args.creep),
+                   "bodies": ("--bodies", args.bodies), "cb_modes": ("--cb-modes", args.cb_modes)}
+    given = {key: value for key, (_opt, value) in exudyn_only.items() if value is not None}
+    for key, value in given.items():
+        if key not in ENGINE_OPTIONS[engine]:
+            other = next(e for e in ENGINE_OPTIONS if key in ENGINE_OPTIONS[e])
+            raise DriveInputError(f"option {exudyn_only[key][0]} = {value}: only the {ENGINE_NAMES[other]} engine "
+                                  f"has it (--engine {other})")
+    if args.cb_modes is not None and args.bodies != "craig_bampton":
+        raise DriveInputError(f"option --cb-modes = {args.cb_modes}: only with --bodies craig_bampton")
+    options = {"solver": solver, "modes": modes} if engine == "matrix" else {}
+    if uses_h(engine, solver):
+        options["h"] = integration_step(args.h, step)
+    return {"engine": engine, "mesh": args.mesh, "t_end": args.t_end, "output_step": step, **options, **given}
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    from .api import simulate
     from .files import prepare_output_dir
 
-    if not (args.t_end > 0 and args.t_end < 1e3):
-        raise UserError(f"option --t-end = {args.t_end:g}: expected a positive duration in s (below 1000 s)")
-    if not args.rate > 0 or args.rate * args.t_end > 5e7:
-        raise UserError(f"option --rate = {args.rate:g}: expected a positive output rate in 1/s with at most 5e7 "
-                        f"samples in all (t_end x rate = {args.rate * args.t_end:g})")
-    if not 0 < args.h <= 1.0 / args.rate:
-        raise UserError(f"option --h = {args.h:g}: expected a time step in s, positive and at most the output "
-                        f"interval 1/rate = {1.0 / args.rate:g} s")
-    if args.modes is not None and not 1 <= args.modes <= 187:
-        raise UserError(f"option --modes = {args.modes}: expected 1 <= M <= 187")
-    if args.cb_modes < 0:
-        raise UserError(f"option --cb-modes = {args.cb_modes}: expected a number of modes >= 0")
-    if args.engine == "matrix":
-        for opt, val, default in (("--creep", args.creep, "linear"), ("--mesh-law", args.mesh_law, "symbolic"),
-                                  ("--bodies", args.bodies, "full")):
-            if val != default:
-                raise UserError(f"option {opt} = {val}: only the Exudyn engine has it (--engine exudyn)")
-    elif args.solver != "exact":
-        raise UserError(f"option --solver = {args.solver}: only the matrix engine has it (--engine matrix)")
-    if args.engine == "exudyn" and args.modes is not None:
-        raise UserError("option --modes: the condensed model runs on the matrix engine (--engine matrix)")
+    kw = run_options(args)
     out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after
     model = _model(args)
-    what = "full 187 DOF" if args.modes is None else f"{args.modes} modes"
-    if args.engine == "exudyn" and args.bodies == "craig_bampton":
-        what = f"Craig-Bampton bodies, {args.cb_modes} fixed-interface modes each"
-    solver = args.solver if args.engine == "matrix" else f"generalized-alpha h = {args.h:g} s, {args.mesh_law} mesh law"
-    print(f"running the short circuit: engine {args.engine} ({solver}), {args.mesh} mesh, {what}, "
-          f"t_end = {args.t_end} s ...", flush=True)
-    if args.engine == "matrix":
-        from .reference.run import run_matrix
+    what = "full 187 DOF" if kw.get("modes") is None else f"{kw['modes']} modes"
+    if kw.get("bodies") == "craig_bampton":
+        from .multibody.build import CB_MODES_DEFAULT
 
-        result = run_matrix(model, mesh=args.mesh, solver=args.solver, modes=args.modes, t_end=args.t_end,
-                            output_step=1.0 / args.rate, h=args.h)
-    else:
-        from .multibody.solve import run_exudyn
-
-        result = run_exudyn(model, mesh=args.mesh, t_end=args.t_end, h=args.h, output_step=1.0 / args.rate,
-                            mesh_law=args.mesh_law, creep=args.creep, bodies=args.bodies, cb_modes=args.cb_modes)
+        what = f"Craig-Bampton bodies, {kw.get('cb_modes', CB_MODES_DEFAULT)} fixed-interface modes each"
+    solver = (kw["solver"] if kw["engine"] == "matrix" else
+              f"generalized-alpha h = {kw['h']:g} s, {kw.get('mesh_law', 'symbolic')} mesh law")
+    print(f"running the short circuit: engine {kw['engine']} ({solver}), {kw['mesh']} mesh, {what}, "
+          f"t_end = {kw['t_end']} s ...", flush=True)
+    result = simulate(model, **kw)
     paths = result.write(out, overwrite=True, figures=not args.no_figures)
     ev = result.event_summary()
     first = ev["first_mesh_opening_s"]
@@ -130,10 +125,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from .crosscheck.validate import validate
     from .files import prepare_output_dir
 
+    step = output_step(args.rate, args.t_end)
+    check_simulation("exudyn", "backlash", "exact", None, args.t_end, step, args.h)
     out = prepare_output_dir(args.out, args.overwrite)
     model = _model(args)
     print("cross-validating the Exudyn model against the matrix reference ...", flush=True)
-    rep = validate(model, out_dir=out, t_end=args.t_end, h=args.h)
+    rep = validate(model, out_dir=out, t_end=args.t_end, h=integration_step(args.h, step), output_step=step)
     for c in rep["checks"]:
         flag = "pass" if c["pass"] else ("FAIL" if c["gates"] else "info")
         print(f"  [{flag}] {c['quantity']}: {c['max_rel_diff']:.3e} (tolerance {c['tolerance']:.1e})")
@@ -142,12 +139,18 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_condensation(args: argparse.Namespace) -> int:
+    from .files import prepare_output_dir
     from .studies.condensation import condensation_study
 
-    out = Path(args.out)
-    from .files import prepare_output_dir
-
-    prepare_output_dir(out, args.overwrite)
+    for m in args.modes_list or ():
+        if not 1 <= m <= N_DOF:
+            raise DriveInputError(f"option --modes-list: {m} master modes, expected 1 <= M <= {N_DOF}")
+    for T in args.horizons:
+        if not 0 < T < 1e3:
+            raise DriveInputError(f"option --horizons: {T:g} s, expected a positive duration in s (below 1000 s)")
+    if not args.accuracy > 0:
+        raise DriveInputError(f"option --accuracy = {args.accuracy:g}: expected a positive error (39)")
+    out = prepare_output_dir(args.out, args.overwrite)
     model = _model(args)
     paths = condensation_study(model, out, modes=args.modes_list, horizons=args.horizons,
                                accuracy=args.accuracy, progress=print)
@@ -158,6 +161,8 @@ def cmd_condensation(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import format_table, run_bench, write_json
 
+    if args.repeats is not None and args.repeats < 1:
+        raise DriveInputError(f"option --repeats = {args.repeats}: expected a positive number of repeats")
     print("benchmark (medians of repeated runs in this process; compare ratios, not seconds) ...", flush=True)
     result = run_bench(quick=args.quick, repeats=args.repeats)
     print(format_table(result))
@@ -174,78 +179,71 @@ def cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_run(sub) -> None:
+    sp = sub.add_parser("run", help="simulate the short circuit; write sensors.csv, summary.json, figures",
+                        description="Simulate the short circuit at one operating point. Default: the Exudyn "
+                                    "engine (the multibody model) on the full 187-DOF model; --engine matrix for "
+                                    "the plain-matrix reference (exact propagator, or --solver implicit).")
+    add_operating_point(sp)
+    add_simulation(sp, engine_default="exudyn", modes_default=None)
+    sp.add_argument("--mesh-law", choices=("symbolic", "python"), default=None,
+                    help="Exudyn engine: compiled (symbolic, default) or Python user function for the mesh")
+    sp.add_argument("--creep", choices=("linear", "nonlinear"), default=None,
+                    help="Exudyn engine: linearized creep (eq. 22, default) or the full mu(s, v)")
+    sp.add_argument("--bodies", choices=("full", "craig_bampton"), default=None,
+                    help="Exudyn engine: full FE bodies (default) or Craig-Bampton reduced ones (coupling nodes kept)")
+    sp.add_argument("--cb-modes", type=int, default=None, metavar="N",
+                    help="fixed-interface modes per body for --bodies craig_bampton (default 8)")
+    add_output(sp, "out/run")
+    sp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    sp.set_defaults(func=cmd_run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="exudyn-drive", description=__doc__.splitlines()[0])
+    ap.add_argument("--debug", action="store_true",
+                    help="show the traceback of a refused input instead of the one-line message")
     sub = ap.add_subparsers(dest="command", required=True)
     sp = sub.add_parser("modes", help="eigenfrequencies and damped eigenvalues at an operating point")
-    _add_common(sp)
+    add_operating_point(sp)
     sp.add_argument("--json", action="store_true", help="print the full result as JSON")
     sp.add_argument("--count", type=int, default=25, help="number of oscillatory modes in the table")
     sp.set_defaults(func=cmd_modes)
-    sp = sub.add_parser("run", help="simulate the short circuit; write sensors.csv, summary.json, figures")
-    _add_common(sp)
-    sp.add_argument("--engine", choices=("exudyn", "matrix"), default="exudyn",
-                    help="exudyn: the multibody model (default); matrix: the plain-matrix reference")
-    sp.add_argument("--mesh", choices=("backlash", "linear"), default="backlash")
-    sp.add_argument("--solver", choices=("exact", "implicit"), default="exact", help="matrix engine only")
-    sp.add_argument("--h", type=float, default=1e-5, help="time step of the implicit solvers [s] (default 1e-5)")
-    sp.add_argument("--mesh-law", choices=("symbolic", "python"), default="symbolic",
-                    help="Exudyn engine: compiled (symbolic) or Python user function for the mesh")
-    sp.add_argument("--creep", choices=("linear", "nonlinear"), default="linear",
-                    help="Exudyn engine: linearized creep (eq. 22) or the full mu(s, v)")
-    sp.add_argument("--bodies", choices=("full", "craig_bampton"), default="full",
-                    help="Exudyn engine: full FE bodies or Craig-Bampton reduced ones (coupling nodes kept)")
-    sp.add_argument("--cb-modes", type=int, default=8, help="fixed-interface modes per body for --bodies craig_bampton")
-    sp.add_argument("--modes", type=int, metavar="M", help="condensed model with M master modes (eq. 36-38)")
-    sp.add_argument("--t-end", type=float, default=0.2, help="simulated time after the fault [s]")
-    sp.add_argument("--rate", type=float, default=1e4, help="output rate [1/s] (default 10 kHz)")
-    sp.add_argument("--out", type=Path, default=Path("out/run"), help="output folder (default out/run)")
-    sp.add_argument("--overwrite", action="store_true", help="replace the files of an existing output folder")
-    sp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    sp.set_defaults(func=cmd_run)
-    sp = sub.add_parser("validate", help="cross-validate the Exudyn model against the matrix reference")
-    _add_common(sp)
-    sp.add_argument("--t-end", type=float, default=0.2)
-    sp.add_argument("--h", type=float, default=1e-5, help="Exudyn time step [s]")
-    sp.add_argument("--out", type=Path, default=Path("out/validate"))
-    sp.add_argument("--overwrite", action="store_true")
+    _add_run(sub)
+    sp = sub.add_parser("validate", help="cross-validate the Exudyn model against the matrix reference",
+                        description="Run both engines (Exudyn at the step --h and h/2, the matrix engine's exact "
+                                    "propagator) and compare them; report.md, report.json, overlay plots.")
+    add_operating_point(sp)
+    sp.add_argument("--t-end", type=float, default=0.2, metavar="T", help="simulated time after the fault [s] "
+                                                                            "(default 0.2)")
+    sp.add_argument("--rate", type=float, default=1e4, metavar="HZ", help="output rate [1/s] (default 10 kHz)")
+    add_h(sp)
+    add_output(sp, "out/validate")
     sp.set_defaults(func=cmd_validate)
-    sp = sub.add_parser("condensation", help="the Fig. 8 study: error (39) against the number of modes")
-    _add_common(sp)
+    sp = sub.add_parser("condensation", help="the Fig. 8 study: error (39) against the number of modes",
+                        description="Error (39) of the condensed model against the full one, linear mesh, matrix "
+                                    "engine (exact propagator, output at 10 kHz).")
+    add_operating_point(sp)
     sp.add_argument("--modes-list", type=int, nargs="+", default=None, metavar="M",
                     help="numbers of master modes (default 20, 30, ..., 180, 187)")
-    sp.add_argument("--horizons", type=float, nargs="+", default=[0.05, 0.1, 0.2], metavar="T")
+    sp.add_argument("--horizons", type=float, nargs="+", default=[0.05, 0.1, 0.2], metavar="T",
+                    help="horizons T of the error [s] (default 0.05 0.1 0.2)")
     sp.add_argument("--accuracy", type=float, default=0.01, help="error (39) an analyst accepts (default 1 %%)")
-    sp.add_argument("--out", type=Path, default=Path("out/condensation"))
-    sp.add_argument("--overwrite", action="store_true")
+    add_output(sp, "out/condensation")
     sp.set_defaults(func=cmd_condensation)
     sp = sub.add_parser("bench", help="time the engines; one table, ratios to the exact propagator")
     sp.add_argument("--quick", action="store_true", help="short events and one repeat (seconds, for CI)")
-    sp.add_argument("--repeats", type=int, default=None)
+    sp.add_argument("--repeats", type=int, default=None, help="repeats per case (default 3; 1 with --quick)")
     sp.add_argument("--json", type=Path, metavar="FILE", help="also write {case: {median_s, ratio_to_exact}}")
-    sp.add_argument("--debug", action="store_true")
     sp.set_defaults(func=cmd_bench)
     from .studies.cli_entry import add_commands
 
-    add_commands(sub)  # sweep, stability-map, load-map
+    add_commands(sub)  # sweep, load-map, stability-map
     sp = sub.add_parser("params", help="list the parameter set with units, labels and sources")
-    sp.add_argument("--params", type=Path, metavar="FILE")
-    sp.add_argument("--debug", action="store_true")
+    sp.add_argument("--params", type=Path, metavar="FILE",
+                    help="parameter file (TOML) overriding the default data; only the keys it names")
     sp.set_defaults(func=cmd_params)
     return ap
-
-
-def _raised_by_our_checks(e: BaseException) -> bool:
-    """A ValueError raised by this package's own input checks (not by numpy, scipy, ... inside)."""
-    tb = e.__traceback__
-    last = None
-    while tb is not None:
-        last = tb
-        tb = tb.tb_next
-    return last is not None and Path(last.tb_frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE_DIR)
-
-
-_PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -255,14 +253,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head & co.
         return 0
     except KeyboardInterrupt:
-        if getattr(args, "debug", False):
+        if args.debug:
             raise
         print("exudyn-drive: interrupted; files already in place are complete, nothing half-written was left",
               file=sys.stderr)
         return 130
-    except (ParameterError, UserError, OutputError, ValueError) as e:
-        if getattr(args, "debug", False) or (type(e) is not ParameterError and isinstance(e, ValueError)
-                                             and not _raised_by_our_checks(e)):
+    except DriveInputError as e:
+        if args.debug:
             raise
         for line in str(e).splitlines():
             print(f"exudyn-drive: error: {line}", file=sys.stderr)

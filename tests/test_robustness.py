@@ -32,12 +32,19 @@ BAD_OPTIONS = [
     (["run", "--engine", "exudyn", "--solver", "implicit"], "option --solver = implicit: only the matrix engine has it"),
     (["run", "--cb-modes", "-1"], "option --cb-modes = -1: expected a number of modes >= 0"),
     (["run", "--h", "1e-3"], "option --h = 0.001: expected a time step in s, positive and at most the output interval"),
+    (["run", "--engine", "matrix", "--h", "1e-6"], "option --h = 1e-06: the exact propagator has no integration step"),
+    (["run", "--cb-modes", "4"], "option --cb-modes = 4: only with --bodies craig_bampton"),
+    (["run", "--engine", "exudyn", "--modes", "80"], "option --modes = 80: the condensed model runs on the matrix engine"),
+    (["run", "--t-end", "0.001", "--rate", "100"], "option --rate = 100: expected at least one output interval"),
+    (["validate", "--h", "1e-3"], "option --h = 0.001: expected a time step in s"),
+    (["condensation", "--modes-list", "0", "80"], "option --modes-list: 0 master modes, expected 1 <= M <= 187"),
+    (["bench", "--repeats", "0"], "option --repeats = 0: expected a positive number of repeats"),
 ]
 
 
 @pytest.mark.parametrize("argv,message", BAD_OPTIONS, ids=[" ".join(a) for a, _ in BAD_OPTIONS])
 def test_bad_option_gives_one_line_naming_it_and_exit_2(tmp_path, capsys, argv, message):
-    if argv[0] == "run":
+    if argv[0] in ("run", "validate", "condensation"):
         argv = argv + ["--out", str(tmp_path / "o")]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -45,14 +52,15 @@ def test_bad_option_gives_one_line_naming_it_and_exit_2(tmp_path, capsys, argv, 
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
-def test_user_error_never_prints_a_traceback_but_debug_does(tmp_path):
+def test_input_error_never_prints_a_traceback_but_debug_does(tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text("[gear]\nk_G = -1\n")
-    cmd = [sys.executable, "-m", "exudyn_drive.cli", "modes", "--params", str(f)]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    assert r.returncode == 2 and "Traceback" not in r.stderr
-    r = subprocess.run(cmd + ["--debug"], capture_output=True, text=True)
-    assert r.returncode != 0 and "Traceback" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "modes", "--params", str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "--debug", "modes", "--params", str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" in r.stderr and "gear.k_G" in r.stderr
 
 
 def test_an_internal_value_error_is_not_disguised_as_a_user_error(monkeypatch):
@@ -84,42 +92,85 @@ def test_a_diverging_run_says_so_and_keeps_what_it_has():
     assert 10 < tr.t.size < 1001 and np.all(np.isfinite(tr.y))
 
 
+def _wait_for(condition, proc, what: str, timeout: float = 180.0) -> None:
+    """Poll until ``condition()``; fail if the process ends first or the timeout passes."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if proc.poll() is not None:
+            pytest.fail(f"the run ended (status {proc.returncode}) before {what}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"{what}: not within {timeout:g} s")
+        time.sleep(0.002)
+
+
+def _assert_whole(out):
+    """Every file in place parses whole: sensors.csv has all rows, summary.json is JSON, PNGs end."""
+    if (out / "sensors.csv").exists():
+        lines = (out / "sensors.csv").read_text().splitlines()
+        assert len(lines) == 502 and all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
+    if (out / "summary.json").exists():
+        assert json.loads((out / "summary.json").read_text())["samples"] == 501
+    for png in (out / "figures").glob("[!.]*.png") if (out / "figures").exists() else []:
+        assert png.read_bytes()[-8:] == b"IEND\xaeB`\x82"  # complete PNG
+
+
 def test_killed_run_leaves_no_partial_file_in_place(tmp_path):
-    """SIGKILL at random moments of a run: whatever is in place parses whole."""
-    for delay in (0.8, 1.6, 2.4):
-        out = tmp_path / f"k{delay}"
-        p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.05", "--out", str(out)],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(delay)
-        p.send_signal(signal.SIGKILL)
-        p.wait()
-        if (out / "summary.json").exists():
-            json.loads((out / "summary.json").read_text())
-        if (out / "sensors.csv").exists():
-            lines = (out / "sensors.csv").read_text().splitlines()
-            assert len(lines) == 502 and all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
-        for png in (out / "figures").glob("[!.]*.png") if (out / "figures").exists() else []:
-            assert png.read_bytes()[-8:] == b"IEND\xaeB`\x82"  # complete PNG
+    """SIGKILL at three moments of writing a run's files: whatever is in place parses whole."""
+    def written(out):  # a file of the run, complete or temporary (not the folder's write test)
+        return [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".tmp-write-test")]
+
+    moments = {
+        "the first file (or its temporary file) appeared": lambda out: out.is_dir() and bool(written(out)),
+        "sensors.csv is in place": lambda out: (out / "sensors.csv").exists(),
+        "the first figure is in place": lambda out: any((out / "figures").glob("[!.]*.png")),
+    }
+    for k, (what, condition) in enumerate(moments.items()):
+        out = tmp_path / f"k{k}"
+        p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--engine", "matrix", "--t-end", "0.05",
+                              "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            _wait_for(lambda: condition(out), p, what)
+        finally:
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+        _assert_whole(out)
+        if k >= 1:
+            assert (out / "sensors.csv").exists()
+        if k == 2:  # the figures come after both tables
+            assert (out / "summary.json").exists()
     # a later run into the same folder clears the temporary files a kill left behind
-    assert main(["run", "--t-end", "0.005", "--no-figures", "--overwrite", "--out", str(out)]) == 0
+    (out / ".tmp-sensors.stale.csv").write_text("half a file")
+    assert main(["run", "--engine", "matrix", "--t-end", "0.005", "--no-figures", "--overwrite", "--out",
+                 str(out)]) == 0
     assert not list(out.rglob(".tmp-*"))
 
 
-def test_sigint_stops_a_run_without_a_partial_file(tmp_path):
-    """Ctrl-C: either nothing is written, or complete files; a shortened run is marked incomplete."""
+@pytest.mark.parametrize("delay", [0.0, 2.0])
+def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
+    """Ctrl-C once the run simulates: status 130 and nothing written, or complete files of a run marked
+    incomplete (the engine stopped early and kept what it had), never a half-written file.
+
+    ``delay`` after the run says it starts: at once the interrupt usually lands in the Exudyn build
+    (status 130), 2 s later usually in the time integration (status 1, an incomplete run); either
+    outcome is checked in full."""
     out = tmp_path / "int"
-    p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.2", "--out", str(out)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.2", "--no-figures",
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()  # printed just before the simulation starts
+    assert line.startswith("running the short circuit"), line + p.stderr.read()
+    time.sleep(delay)
     p.send_signal(signal.SIGINT)
-    p.communicate(timeout=120)
-    if (out / "sensors.csv").exists():
+    _, err = p.communicate(timeout=300)
+    if p.returncode == 130:
+        assert "interrupted" in err and not (out / "sensors.csv").exists() and not (out / "summary.json").exists()
+    else:  # 1: stopped early, what was computed is written; 0: a fast machine finished first
+        assert p.returncode in (0, 1), (p.returncode, err[-500:])
         lines = (out / "sensors.csv").read_text().splitlines()
         assert all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
         summary = json.loads((out / "summary.json").read_text())
-        assert summary["samples"] == len(lines) - 1
-        if len(lines) < 2002:  # the engine stopped early on the interrupt and kept what it had
-            assert summary["complete"] is False and summary["message"]
-            assert p.returncode != 0
-    if out.exists():
-        assert not [f for f in os.listdir(out) if f.startswith(".tmp-") and not f.startswith(".tmp-write")]
+        assert summary["complete"] is (p.returncode == 0) and summary["samples"] == len(lines) - 1
+        if summary["complete"]:
+            assert summary["samples"] == 2001
+        else:
+            assert summary["samples"] < 2001 and summary["message"]
+    assert not [f for f in os.listdir(out) if f.startswith(".tmp-") and not f.startswith(".tmp-write")]

@@ -4,9 +4,11 @@ import argparse
 import numpy as np
 import pytest
 
-from exudyn_drive.studies import cli_entry
+from exudyn_drive.errors import DriveInputError
+from exudyn_drive.studies import cli_entry, options
+from exudyn_drive.studies.cases import SweepConfig
 from exudyn_drive.studies.loadmap import QUANTITIES, load_map, load_metrics, worst_cases
-from exudyn_drive.studies.sweep import SweepConfig, read_csv
+from exudyn_drive.studies.store import read_csv
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +68,7 @@ def _parse(argv):
 
 
 def test_cli_sweep_end_to_end(tmp_path, capsys):
-    args = _parse(["sweep", "--speeds-kmh", "200", "--s0", "0.004", "0.006", "--t-end", "0.02", "--out",
+    args = _parse(["sweep", "--speed-kmh", "200", "--s0", "0.004", "0.006", "--t-end", "0.02", "--out",
                    str(tmp_path / "sw"), "--no-progress"])
     assert args.func(args) == 0
     text = capsys.readouterr().out
@@ -77,39 +79,37 @@ def test_cli_sweep_end_to_end(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, option", [
-    (["sweep", "--speeds-kmh", "200", "--s0", "0.7"], "--s0"),
-    (["sweep", "--speeds-kmh", "-5", "--s0", "0.005"], "--speeds-kmh"),
-    (["sweep", "--speeds-kmh", "200", "--s0", "0.005", "--workers", "0"], "--workers"),
-    (["sweep", "--speeds-kmh", "200", "--s0", "0.005", "--cluster", "mpi"], "--cluster"),
-    (["sweep", "--speeds-kmh", "200", "--s0", "0.005", "--t-end", "0"], "--t-end"),
-    (["sweep", "--speeds-kmh", "200", "--s0", "0.005", "--modes", "500"], "--modes"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.7"], "--s0"),
+    (["sweep", "--speed-kmh", "-5", "--s0", "0.005"], "--speed-kmh"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--workers", "0"], "--workers"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--cluster", "mpi"], "--cluster"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--t-end", "0"], "--t-end"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--modes", "500"], "--modes"),
     (["load-map", "--s0-range", "0.05", "0.01", "5"], "--s0-range"),
     (["stability-map", "--s0", "0.01", "--s0-range", "0.01", "0.02", "3"], "--s0"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--h", "1e-6"], "--h = 1e-06: the exact propagator has no"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--solver", "implicit", "--h", "1e-3"],
+     "--h = 0.001: expected a time step in s, positive and at most the output interval"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--engine", "exudyn", "--solver", "implicit"],
+     "--solver = implicit: only the matrix engine has it"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--engine", "exudyn", "--modes", "80"], "--modes = 80"),
+    (["sweep", "--speed-kmh", "200", "--s0", "0.005", "--rate", "0"], "--rate = 0"),
 ])
 def test_cli_bad_options_name_the_option(tmp_path, argv, option):
     args = _parse(argv + ["--out", str(tmp_path / "o"), "--no-progress"])
-    with pytest.raises(ValueError, match=option):
+    with pytest.raises(DriveInputError, match=option):
         args.func(args)
+    assert not (tmp_path / "o").exists()  # refused before any file
 
 
-def test_cli_refuses_a_foreign_folder(tmp_path):
+def test_cli_refuses_a_foreign_folder_unless_overwrite(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
-    args = _parse(["sweep", "--speeds-kmh", "200", "--s0", "0.005", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match="--out"):
+    argv = ["sweep", "--speed-kmh", "200", "--s0", "0.005", "--t-end", "0.01", "--out", str(tmp_path), "--no-progress"]
+    args = _parse(argv)
+    with pytest.raises(DriveInputError, match="--out"):
         args.func(args)
-
-
-def test_exudyn_engine_missing_is_a_clear_error(tmp_path):
-    try:
-        from exudyn_drive.multibody.solve import run_exudyn  # noqa: F401
-    except ImportError:
-        pass
-    else:
-        pytest.skip("the Exudyn engine exists")
-    args = _parse(["sweep", "--speeds-kmh", "200", "--s0", "0.005", "--engine", "exudyn", "--out",
-                   str(tmp_path / "o")])
-    with pytest.raises(ValueError, match="--engine"):
-        args.func(args)
+    args = _parse(argv + ["--overwrite"])
+    assert args.func(args) == 0 and len(read_csv(tmp_path / "results.csv")) == 1
 
 
 def test_exudyn_engine_through_the_sweep(tmp_path):
@@ -117,7 +117,7 @@ def test_exudyn_engine_through_the_sweep(tmp_path):
     pytest.importorskip("exudyn_drive.multibody.solve")
     rows = {}
     for engine in ("exudyn", "matrix"):
-        args = _parse(["sweep", "--engine", engine, "--modes", "full", "--speeds-kmh", "200", "--s0", "0.005",
+        args = _parse(["sweep", "--engine", engine, "--modes", "full", "--speed-kmh", "200", "--s0", "0.005",
                        "--t-end", "0.01", "--out", str(tmp_path / engine), "--no-progress"])
         assert args.func(args) == 0
         rows[engine] = read_csv(tmp_path / engine / "results.csv")[0]
@@ -127,10 +127,13 @@ def test_exudyn_engine_through_the_sweep(tmp_path):
     assert ex["first_mesh_opening [s]"] == pytest.approx(mx["first_mesh_opening [s]"], abs=1e-6)
 
 
-def test_phase_parsing():
-    assert cli_entry._phase("continuous") == "continuous"
-    assert cli_entry._phase("data") is None
-    assert cli_entry._phase("0.5") == 0.5
+def test_phase_and_modes_parsing():
+    assert options.phase_arg("continuous") == "continuous"
+    assert options.phase_arg("data") is None
+    assert options.phase_arg("0.5") == 0.5
     with pytest.raises(argparse.ArgumentTypeError):
-        cli_entry._phase("soon")
-    assert cli_entry._modes("full") == "full" and cli_entry._modes("40") == 40
+        options.phase_arg("soon")
+    assert options.modes_arg("full") == "full" and options.modes_arg("187") == "full"
+    assert options.modes_arg("40") == 40
+    with pytest.raises(argparse.ArgumentTypeError):
+        options.modes_arg("many")

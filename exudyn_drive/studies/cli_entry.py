@@ -1,10 +1,10 @@
-"""The ``sweep``, ``stability-map`` and ``load-map`` subcommands, for ``exudyn-drive``.
+"""The ``sweep``, ``stability-map`` and ``load-map`` subcommands of ``exudyn-drive``.
 
-``add_commands(subparsers)`` adds them to the main parser's subparsers; every handler takes the
-parsed namespace, raises ValueError with a one-line message naming the option for bad input,
+``add_commands(subparsers)`` adds them to the main parser's subparsers (`exudyn_drive.cli`);
+their options are the shared vocabulary of `options`. Every handler takes the parsed
+namespace, raises `DriveInputError` with a one-line message naming the option for bad input,
 prints progress (a bar on stderr), ends by printing what it wrote, and returns the exit status
-(0, or 1 when cases failed or are still missing). Standalone: ``python -m
-exudyn_drive.studies.cli_entry sweep ...``.
+(0, or 1 when cases failed or are still missing).
 """
 from __future__ import annotations
 
@@ -14,107 +14,74 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import DriveInputError
+from .cases import DEFAULT_MODES, SweepConfig, grid, load_overrides
+from .executors import check_execution
 from .loadmap import DEFAULT_S0_RANGE as LOAD_MAP_S0_RANGE
+from .loadmap import DEFAULT_SPEEDS_KMH as LOAD_MAP_SPEEDS_KMH
+from .options import (add_operating_point, add_output, add_simulation, check_out, output_step, phase_arg,
+                      resolve_modes)
 from .stability import DEFAULT_S0_RANGE as STABILITY_MAP_S0_RANGE
-from .sweep import DEFAULT_MODES
+from .stability import DEFAULT_SPEEDS_KMH as STABILITY_MAP_SPEEDS_KMH
+
+__all__ = ["add_commands"]
 
 
-def _phase(text: str):
-    if text in ("data", "default"):
-        return None
-    if text == "continuous":
-        return "continuous"
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a phase in rad, 'continuous' or 'data'") from None
-    if not math.isfinite(x):
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a finite phase in rad")
-    return x
-
-
-def _modes(text: str):
-    if text in ("full", "none", "187"):
-        return "full"
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a number of master modes or 'full'") from None
-
-
-def _add_execution(sp: argparse.ArgumentParser, out: str) -> None:
+def _add_execution(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--workers", type=int, default=1, metavar="N",
                     help="worker processes (local pool or dask-local); 1 = serial in this process")
     sp.add_argument("--cluster", default="local", metavar="local|dask-local|dask:ADDRESS",
                     help="where the cases run: this machine (default), a Dask LocalCluster, or the Dask "
                          "scheduler at ADDRESS (e.g. dask:tcp://head:8786; docs/sweeps.md)")
-    sp.add_argument("--out", type=Path, default=Path(out), metavar="DIR",
-                    help=f"output folder (default {out}); an existing sweep folder is resumed")
-    sp.add_argument("--params", type=Path, metavar="FILE", help="parameter file (TOML) overriding the default data")
     sp.add_argument("--max-cases", type=int, metavar="N", help="compute at most N missing cases, then stop")
     sp.add_argument("--no-progress", action="store_true", help="no progress bar")
-    sp.add_argument("--debug", action="store_true", help="show tracebacks")
 
 
-def _add_simulation(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--phase", type=_phase, nargs="+", default=[None], metavar="P",
+def _add_phase(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--phase", type=phase_arg, nargs="+", default=[None], metavar="P",
                     help="fault phase(s) Omega dt in rad, 'continuous', or 'data' (default: the data's)")
-    sp.add_argument("--engine", choices=("matrix", "exudyn"), default="matrix")
-    sp.add_argument("--mesh", choices=("backlash", "linear"), default="backlash")
-    sp.add_argument("--solver", choices=("exact", "implicit"), default="exact")
-    sp.add_argument("--modes", type=_modes, default=None, metavar="M",
-                    help=f"master modes of the condensed model (matrix engine; default {DEFAULT_MODES}); 'full' for 187 DOF "
-                         "(the Exudyn engine always runs the full model)")
-    sp.add_argument("--t-end", type=float, default=0.2, metavar="T", help="simulated time after the fault [s]")
-    sp.add_argument("--rate", type=float, default=1e4, metavar="HZ", help="output rate [1/s] (default 10 kHz)")
+
+
+def _add_map_s0(sp: argparse.ArgumentParser, s0_range_default: tuple[float, float, int]) -> None:
+    sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages before the fault [-] "
+                                                                     "(default: --s0-range)")
+    sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
+                    help="N log-spaced creepages (default {:g} {:g} {:d})".format(*s0_range_default))
 
 
 def _s0_values(args, default: tuple[float, float, int]) -> list[float]:
     if args.s0 is not None and args.s0_range is not None:
-        raise ValueError("options --s0 and --s0-range: give one of them")
+        raise DriveInputError("options --s0 and --s0-range: give one of them")
     if args.s0 is not None:
         return list(args.s0)
     lo, hi, n = args.s0_range if args.s0_range is not None else default
     if not (0 < lo < hi < 0.5) or int(n) != n or n < 1:
-        raise ValueError(f"option --s0-range = {lo:g} {hi:g} {n:g}: expected 0 < MIN < MAX < 0.5 and a whole N >= 1")
+        raise DriveInputError(f"option --s0-range = {lo:g} {hi:g} {n:g}: expected 0 < MIN < MAX < 0.5 and a whole "
+                              "N >= 1")
     return [float(x) for x in np.geomspace(lo, hi, int(n))]
 
 
 def _check_common(args) -> None:
-    if args.workers < 1:
-        raise ValueError(f"option --workers = {args.workers}: expected a positive integer")
+    check_execution(args.workers, args.cluster)
     if args.max_cases is not None and args.max_cases < 0:
-        raise ValueError(f"option --max-cases = {args.max_cases}: expected a non-negative integer")
-    if any(not (math.isfinite(v) and v > 0) for v in args.speeds_kmh):
-        raise ValueError(f"option --speeds-kmh = {args.speeds_kmh}: expected positive speeds in km/h")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"option --out = {str(out)!r}: exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not (out / "cases").is_dir():
-        raise ValueError(f"option --out = {str(out)!r}: exists, is not empty and is not a sweep folder "
-                         "(no cases/ in it); choose another folder")
+        raise DriveInputError(f"option --max-cases = {args.max_cases}: expected a non-negative integer")
+    if any(not (math.isfinite(v) and v > 0) for v in args.speed_kmh):
+        raise DriveInputError(f"option --speed-kmh = {' '.join(f'{v:g}' for v in args.speed_kmh)}: expected "
+                              "positive speeds in km/h")
+    check_out(Path(args.out), args.overwrite, sweep=True)
 
 
-def _config(args, kind: str):
-    from .sweep import DEFAULT_MODES, SweepConfig, load_overrides
-
+def _load_config(args) -> SweepConfig:
     overrides, name = load_overrides(args.params)
-    if kind == "stability":
-        return SweepConfig(kind="stability", modes=None, overrides=overrides, params_name=name)
-    if not (math.isfinite(args.rate) and args.rate > 0):
-        raise ValueError(f"option --rate = {args.rate}: expected a positive output rate in 1/s")
-    modes = args.modes  # None: not given; "full": 187 DOF
-    if modes is None:
-        modes = DEFAULT_MODES if args.engine == "matrix" else None
-    elif modes == "full":
-        modes = None
-    cfg = SweepConfig(kind="load", engine=args.engine, mesh=args.mesh, solver=args.solver, modes=modes,
-                      t_end=args.t_end, h=1.0 / args.rate, overrides=overrides, params_name=name)
+    step = output_step(args.rate, args.t_end)
+    cfg = SweepConfig(kind="load", engine=args.engine, mesh=args.mesh, solver=args.solver or "exact",
+                      modes=resolve_modes(args.modes, args.engine, DEFAULT_MODES), t_end=args.t_end,
+                      output_step=step, h=args.h, overrides=overrides, params_name=name)
     cfg.check()
     return cfg
 
 
-def _describe(cfg) -> str:
+def _describe(cfg: SweepConfig) -> str:
     how = f"engine {cfg.engine}, " + (f"{cfg.solver} solver, " if cfg.engine == "matrix" else "")
     return how + (f"{cfg.mesh} mesh, {'full 187 DOF' if cfg.modes is None else f'{cfg.modes} modes'}, "
                   f"t_end = {cfg.t_end:g} s")
@@ -122,10 +89,9 @@ def _describe(cfg) -> str:
 
 def _finish(rep, paths: list[Path]) -> int:
     out = rep.out
-    files = [p for p in paths]
     print(f"wrote {len(rep.computed)} new case files to {out / 'cases'}/ "
           f"({len(rep.case_ids) - len(rep.missing)}/{len(rep.case_ids)} cases finished) and "
-          + ", ".join(str(p.relative_to(out)) if p.is_relative_to(out) else str(p) for p in files) + f" in {out}/")
+          + ", ".join(str(p.relative_to(out)) if p.is_relative_to(out) else str(p) for p in paths) + f" in {out}/")
     if rep.failed:
         print(f"{len(rep.failed)} cases failed (rerun to retry them): " + ", ".join(list(rep.failed)[:5]))
     elif rep.missing:
@@ -134,15 +100,16 @@ def _finish(rep, paths: list[Path]) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import grid, run_sweep
+    from .loadmap import evaluate_load
+    from .sweep import run_sweep
 
     _check_common(args)
-    cfg = _config(args, "load")
-    cases = grid(args.speeds_kmh, args.s0, args.phase)
-    print(f"sweep of {len(cases)} cases: {len(args.speeds_kmh)} speeds x {len(args.s0)} creepages x "
+    cfg = _load_config(args)
+    cases = grid(args.speed_kmh, args.s0, args.phase)
+    print(f"sweep of {len(cases)} cases: {len(args.speed_kmh)} speeds x {len(args.s0)} creepages x "
           f"{len(args.phase)} phases; {_describe(cfg)}", flush=True)
-    rep = run_sweep(cases, cfg, args.out, workers=args.workers, cluster=args.cluster, max_cases=args.max_cases,
-                    progress=not args.no_progress)
+    rep = run_sweep(cases, cfg, evaluate_load, args.out, workers=args.workers, cluster=args.cluster,
+                    max_cases=args.max_cases, resume=not args.overwrite, progress=not args.no_progress)
     return _finish(rep, [rep.csv_path])
 
 
@@ -151,31 +118,29 @@ def cmd_load_map(args: argparse.Namespace) -> int:
 
     _check_common(args)
     s0 = _s0_values(args, LOAD_MAP_S0_RANGE)
-    cfg = _config(args, "load")
-    print(f"load map: {len(args.speeds_kmh)} speeds x {len(s0)} creepages x {len(args.phase)} phases; "
+    cfg = _load_config(args)
+    print(f"load map: {len(args.speed_kmh)} speeds x {len(s0)} creepages x {len(args.phase)} phases; "
           f"{_describe(cfg)}", flush=True)
-    rep, paths = load_map(args.speeds_kmh, s0, args.phase, out=args.out, config=cfg, workers=args.workers,
+    rep, paths = load_map(args.speed_kmh, s0, args.phase, out=args.out, config=cfg, workers=args.workers,
                           cluster=args.cluster, figures=not args.no_figures, progress=not args.no_progress,
-                          max_cases=args.max_cases)
+                          max_cases=args.max_cases, resume=not args.overwrite)
     return _finish(rep, [rep.csv_path, *paths])
 
 
 def cmd_stability_map(args: argparse.Namespace) -> int:
     from .stability import stability_map
+    from .store import read_csv
 
     _check_common(args)
     s0 = _s0_values(args, STABILITY_MAP_S0_RANGE)
-    cfg = _config(args, "stability")
-    print(f"stability map: {len(args.speeds_kmh)} speeds x {len(s0)} creepages, damped eigenvalues of the "
-          f"187-DOF model ({cfg.params_name} data)", flush=True)
-    rep, paths = stability_map(args.speeds_kmh, s0, out=args.out, overrides=cfg.overrides,
-                               params_name=cfg.params_name, workers=args.workers, cluster=args.cluster,
-                               figures=not args.no_figures, progress=not args.no_progress,
-                               max_cases=args.max_cases)
+    overrides, name = load_overrides(args.params)
+    print(f"stability map: {len(args.speed_kmh)} speeds x {len(s0)} creepages, damped eigenvalues of the "
+          f"187-DOF model ({name} data)", flush=True)
+    rep, paths = stability_map(args.speed_kmh, s0, out=args.out, overrides=overrides, params_name=name,
+                               workers=args.workers, cluster=args.cluster, figures=not args.no_figures,
+                               progress=not args.no_progress, max_cases=args.max_cases, resume=not args.overwrite)
     bpath = args.out / "stability_boundary.csv"
     if bpath.exists():
-        from .sweep import read_csv
-
         for b in read_csv(bpath):
             d = b.get("divergence_boundary_s0 [-]")
             print(f"  v = {b['speed [km/h]']:g} km/h: adhesion maximum s_max = {b['s_max [-]']:.5f}, "
@@ -184,43 +149,44 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
     return _finish(rep, [rep.csv_path, *paths])
 
 
-def _add_map_grid(sp, speeds_kmh, s0_range_default: tuple[float, float, int]) -> None:
-    """The speed x creepage grid options of the two maps."""
-    sp.add_argument("--speeds-kmh", type=float, nargs="+", default=list(speeds_kmh), metavar="V")
-    sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages (default: --s0-range)")
-    sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
-                    help="N log-spaced creepages (default {:g} {:g} {:d})".format(*s0_range_default))
-
-
 def add_commands(subparsers) -> None:
-    """Add ``sweep``, ``stability-map`` and ``load-map`` to the ``exudyn-drive`` subparsers."""
-    from .loadmap import DEFAULT_SPEEDS_KMH
-
+    """Add ``sweep``, ``load-map`` and ``stability-map`` to the ``exudyn-drive`` subparsers."""
     sp = subparsers.add_parser("sweep", help="simulate the fault over a grid of operating points (restartable)",
                                description="Simulate the fault for every speed x creepage x phase; one JSON "
                                            "per case in DIR/cases/, gathered in DIR/results.csv. A killed sweep "
-                                           "rerun with the same options computes only the missing cases.")
-    sp.add_argument("--speeds-kmh", type=float, nargs="+", required=True, metavar="V", help="speeds [km/h]")
+                                           "rerun with the same options computes only the missing cases. "
+                                           f"Default: the matrix engine on the condensed model ({DEFAULT_MODES} "
+                                           "master modes, exact propagator), the fast one for many cases.")
+    add_operating_point(sp, many=True)
     sp.add_argument("--s0", type=float, nargs="+", required=True, metavar="S", help="creepages before the fault [-]")
-    _add_simulation(sp)
-    _add_execution(sp, "out/sweep")
+    _add_phase(sp)
+    add_simulation(sp, engine_default="matrix", modes_default=DEFAULT_MODES)
+    _add_execution(sp)
+    add_output(sp, "out/sweep", sweep=True)
     sp.set_defaults(func=cmd_sweep)
 
     sp = subparsers.add_parser("load-map", help="peaks of the drive loads and mesh events over (v, s0, phase)",
                                description="Dynamic-load map: peaks of the mesh force, silent-block, bearing, "
                                            "ring-torsion and clutch loads, mesh openings and impacts; CSV, worst "
-                                           "cases, heat maps.")
-    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, LOAD_MAP_S0_RANGE)
-    _add_simulation(sp)
-    _add_execution(sp, "out/load_map")
+                                           "cases, heat maps. Default: the matrix engine on the condensed model "
+                                           f"({DEFAULT_MODES} master modes, exact propagator), the fast one for "
+                                           "many cases.")
+    add_operating_point(sp, many=True, speeds_default=LOAD_MAP_SPEEDS_KMH)
+    _add_map_s0(sp, LOAD_MAP_S0_RANGE)
+    _add_phase(sp)
+    add_simulation(sp, engine_default="matrix", modes_default=DEFAULT_MODES)
+    _add_execution(sp)
+    add_output(sp, "out/load_map", sweep=True)
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat maps")
     sp.set_defaults(func=cmd_load_map)
 
     sp = subparsers.add_parser("stability-map", help="largest real part of the damped eigenvalues over (v, s0)",
                                description="Stability map of eq. (27): largest real part (rolling angle "
                                            "excluded), least damped oscillatory mode, adhesion maximum; CSV and "
-                                           "heat map.")
-    _add_map_grid(sp, DEFAULT_SPEEDS_KMH, STABILITY_MAP_S0_RANGE)
-    _add_execution(sp, "out/stability_map")
+                                           "heat map. No simulation: the eigenvalues of the full 187-DOF model.")
+    add_operating_point(sp, many=True, speeds_default=STABILITY_MAP_SPEEDS_KMH)
+    _add_map_s0(sp, STABILITY_MAP_S0_RANGE)
+    _add_execution(sp)
+    add_output(sp, "out/stability_map", sweep=True)
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat map")
     sp.set_defaults(func=cmd_stability_map)
