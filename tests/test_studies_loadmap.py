@@ -114,7 +114,6 @@ def test_cli_refuses_a_foreign_folder_unless_overwrite(tmp_path):
 
 def test_exudyn_engine_through_the_sweep(tmp_path):
     """--engine exudyn: the same row as the matrix engine's full model (short run)."""
-    pytest.importorskip("exudyn_drive.multibody.solve")
     rows = {}
     for engine in ("exudyn", "matrix"):
         args = _parse(["sweep", "--engine", engine, "--modes", "full", "--speed-kmh", "200", "--s0", "0.005",
@@ -133,7 +132,7 @@ def test_phase_and_modes_parsing():
     assert options.phase_arg("0.5") == 0.5
     with pytest.raises(argparse.ArgumentTypeError):
         options.phase_arg("soon")
-    assert options.modes_arg("full") == "full" and options.modes_arg("187") == "full"
+    assert options.modes_arg("full") == "full" and options.modes_arg("187") == 187  # all modes, a modal basis
     assert options.modes_arg("40") == 40
     with pytest.raises(argparse.ArgumentTypeError):
         options.modes_arg("many")

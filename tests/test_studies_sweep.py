@@ -77,7 +77,8 @@ def test_dask_local_cluster_matches_serial(serial, tmp_path):
 
 def test_restart_computes_only_missing_cases(serial, tmp_path):
     cases = grid(SPEEDS, S0)
-    first = run_sweep(cases, CONFIG, evaluate_load, tmp_path, max_cases=2, progress=False, log=None)  # "killed" after 2 cases
+    # "killed" after 2 cases
+    first = run_sweep(cases, CONFIG, evaluate_load, tmp_path, max_cases=2, progress=False, log=None)
     assert len(first.computed) == 2 and len(first.missing) == 4 and not first.complete
     files = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "cases").glob("[!.]*.json")}
     assert len(files) == 2

@@ -53,7 +53,8 @@ class Case:
     phase: float | str | None = None
 
 
-def grid(speeds_kmh: Iterable[float], s0: Iterable[float], phases: Iterable[float | str | None] = (None,)) -> list[Case]:
+def grid(speeds_kmh: Iterable[float], s0: Iterable[float],
+         phases: Iterable[float | str | None] = (None,)) -> list[Case]:
     """All combinations, phase slowest, then speed, then s0."""
     return [Case(float(v), float(s), p) for p in phases for v in speeds_kmh for s in s0]
 

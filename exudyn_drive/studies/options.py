@@ -21,7 +21,7 @@ import math
 from pathlib import Path
 
 from ..errors import DriveInputError
-from .cases import DEFAULT_H, N_DOF
+from .cases import DEFAULT_H
 from .store import is_sweep_folder
 
 MAX_SAMPLES = 5e7  # t_end x rate (the messages say 5e7): more would not fit in memory (187 x 2 rows)
@@ -35,8 +35,9 @@ ENGINE_HELP = {  # why each command defaults to its engine
 
 
 def modes_arg(text: str) -> int | str:
-    """``--modes``: a number of master modes, or 'full' (all 187 coordinates)."""
-    if text in ("full", "none", str(N_DOF)):
+    """``--modes``: a number M of master modes (187: the complete modal basis), or 'full' (the 187
+    physical coordinates, no modal transformation)."""
+    if text in ("full", "none"):
         return "full"
     try:
         return int(text)

@@ -190,8 +190,8 @@ def stability_map(speeds_kmh=DEFAULT_SPEEDS_KMH, s0=DEFAULT_S0, out: str | Path 
         paths.append(write_csv(out / "stability_boundary.csv", boundary_rows(rows)))
     if figures and rows:
         params = parameters_of(overrides)
+        n_v, n_s = len({r["speed [km/h]"] for r in rows}), len({r["s0 [-]"] for r in rows})
         paths.append(plot_stability(rows, params, out / "stability_map.png",
                                     f"Stability of the linearized drive, eq. (27) ({params_name} data, "
-                                    f"N0 = {params.operating_point.N0:g} N): {len(set(r['speed [km/h]'] for r in rows))}"
-                                    f" speeds x {len(set(r['s0 [-]'] for r in rows))} creepages"))
+                                    f"N0 = {params.operating_point.N0:g} N): {n_v} speeds x {n_s} creepages"))
     return rep, paths
