@@ -60,7 +60,7 @@ def cases(model: DriveModel, t_end: float) -> dict[str, Callable[[], object]]:
 def sweep_cases(quick: bool) -> dict[str, Callable[[], object]]:
     """The 400-case condensed sweep, if the studies package is there (quick: 8 cases, scaled to 400)."""
     try:
-        from .studies.sweep import sweep_throughput
+        from .studies.throughput import sweep_throughput
     except ImportError:
         return {}
     n = 8 if quick else 400

@@ -5,7 +5,7 @@
     (`ComputeODE2Eigenvalues(computeComplexEigenvalues=True)`) against
     `analysis.modes.damped_modes` (matched one to one by a minimum-cost assignment; the rigid-body
     mode by its own criterion: |lambda| below the rigid-mode threshold of `analysis.modes`).
-(b) time responses against the exact propagator (`run_matrix(..., "exact", output_step=1e-4)`): the linear
+(b) time responses against the exact propagator (`simulate(model, "matrix", ...)`, output every 1e-4 s): the linear
     mesh (max difference over [0, t_end] relative to the signal's peak, at h; plus the Richardson
     extrapolation from h and h/2, which removes the integrator's O(h^2) error and so measures the
     model difference itself), and the backlash mesh (first mesh opening within one step, peaks of
@@ -27,12 +27,12 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ..analysis.modes import RIGID_TOL_HZ, damped_modes
+from ..api import simulate
 from ..drive.model import DriveModel
 from ..files import write_atomic
 from ..multibody.system import build_exudyn
-from ..multibody.solve import run_exudyn, static_residual
+from ..multibody.solve import static_residual
 from ..plots import PAPER_FIGURES
-from ..reference.run import run_matrix
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 TOL_MATRIX = 1e-12  # relative to the largest entry of each matrix
@@ -103,9 +103,9 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
     timings = {}
 
     # (b1) linear mesh
-    ref_lin = run_matrix(model, "linear", "exact", t_end=t_end, output_step=output_step)
-    lin = run_exudyn(model, mesh="linear", t_end=t_end, h=h, output_step=output_step)
-    lin2 = run_exudyn(model, mesh="linear", t_end=t_end, h=h / 2, output_step=output_step)
+    ref_lin = simulate(model, "matrix", "linear", t_end, output_step, solver="exact")
+    lin = simulate(model, "exudyn", "linear", t_end, output_step, h=h)
+    lin2 = simulate(model, "exudyn", "linear", t_end, output_step, h=h / 2)
     timings["linear_run_s"] = lin.wall_time_s
     ok = lin.complete and lin2.complete
     for name in PAPER_SIGNALS:
@@ -128,8 +128,8 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
             checks.append(_check(f"linear mesh response, Richardson: {name}", np.inf, TOL_LINEAR))
 
     # (b2) backlash mesh
-    ref_bl = run_matrix(model, "backlash", "exact", t_end=t_end, output_step=output_step)
-    bl = run_exudyn(model, mesh="backlash", t_end=t_end, h=h, output_step=output_step, mesh_law="symbolic")
+    ref_bl = simulate(model, "matrix", "backlash", t_end, output_step, solver="exact")
+    bl = simulate(model, "exudyn", "backlash", t_end, output_step, h=h, mesh_law="symbolic")
     timings["backlash_run_symbolic_s"] = bl.wall_time_s
     t_ref = ref_bl.event_summary()["first_mesh_opening_s"]
     t_exu = bl.info.get("first_mesh_opening_step_s")
@@ -170,13 +170,13 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
 def rigid_body_diagnostics(model: DriveModel, ref_lin, t_end: float, h: float, output_step: float) -> dict:
     """The issue's ObjectRigidBody variants against the linear reference (geometric nonlinearity)."""
     out = {"t_end": t_end}
-    ref = run_matrix(model, "linear", "exact", t_end=t_end, output_step=output_step)
+    ref = simulate(model, "matrix", "linear", t_end, output_step, solver="exact")
     for label, kw in (("rings as ObjectRigidBody", {"rings": "rigid"}),
                       ("stator and rings as ObjectRigidBody", {"rings": "rigid", "stator": "rigid"})):
         drive = build_exudyn(model, mesh="linear", **kw)
         with contextlib.redirect_stdout(io.StringIO()):
             res = static_residual(drive)
-        r = run_exudyn(model, mesh="linear", t_end=t_end, h=h, output_step=output_step, **kw)
+        r = simulate(model, "exudyn", "linear", t_end, output_step, h=h, **kw)
         out[label] = {"static_residual_rel": res,
                       **{name: _signal_error(r, ref, name) for name in PAPER_SIGNALS}}
     q = model.static_state

@@ -104,6 +104,10 @@ def _solve(drive: ExudynDrive, sim, verbose: bool) -> tuple[bool, str]:
             ok = bool(drive.mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha, storeSolver=True))
     except exu.SolverError as e:  # Newton failed, the step could not be completed
         return False, f"Exudyn solver failed: {e}; " + " ".join(buf.getvalue().split())[-300:]
+    except exu.ModelError as e:  # raised in a Python user function: a bug, unless it is Ctrl-C arriving there
+        if "KeyboardInterrupt" not in str(e):
+            raise
+        return False, "interrupted (Ctrl-C during a Python user function of the solve)"
     return ok, "" if ok else "Exudyn solver did not finish: " + " ".join(buf.getvalue().split())[-300:]
 
 
