@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -257,6 +258,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         if args.debug:
             raise
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C (or one held back) must not kill the exit
         print("exudyn-drive: interrupted; files already in place are complete, nothing half-written was left",
               file=sys.stderr)
         return 130
