@@ -227,8 +227,8 @@ def test_rigid_helpers() -> None:
 
 def test_assembly_springs_discs_and_dof_indices() -> None:
     sec = Section(0.25, DIAMETER, STEEL)
-    spring = PointSpring(1, stiffness=(1.0, 2.0, 3.0, 4.0, 5.0, 6.0),
-                         damping=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6))
+    spring = PointSpring(1, ku=1.0, kv=2.0, kw=3.0, kphi=4.0, ktheta=5.0, kpsi=6.0,
+                         cu=0.1, cv=0.2, cw=0.3, cphi=0.4, ctheta=0.5, cpsi=0.6)
     disc = Disc(2, 7.0, 0.5, 0.3)
     shaft = Shaft.from_sections([sec] * 4, discs=[disc], springs=[spring], x0=0.5)
     np.testing.assert_allclose(shaft.node_x, [0.5, 0.75, 1.0, 1.25, 1.5], rtol=1e-15)
@@ -243,9 +243,9 @@ def test_assembly_springs_discs_and_dof_indices() -> None:
     names = ("u", "v", "w", "phi", "theta", "psi")
     dk = np.diag(mats.K - bare.K)
     expected_k = np.zeros(30)
-    expected_k[[dof(1, n) for n in names]] = spring.stiffness
+    expected_k[[dof(1, n) for n in names]] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
     np.testing.assert_allclose(dk, expected_k, rtol=1e-6, atol=1e-6)
-    np.testing.assert_array_equal(np.diag(mats.D)[[dof(1, n) for n in names]], spring.damping)
+    np.testing.assert_array_equal(np.diag(mats.D)[[dof(1, n) for n in names]], [0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
     assert np.count_nonzero(mats.D) == 6
     np.testing.assert_allclose(np.diag(mats.M - bare.M)[[dof(2, n) for n in names]],
                                [7.0, 7.0, 7.0, 0.5, 0.3, 0.3], rtol=1e-12)

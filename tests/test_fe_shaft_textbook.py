@@ -1,8 +1,9 @@
 """Friswell, Penny, Garvey & Lees, Dynamics of Rotating Machines (CUP 2010), Example 5.9.1.
 
-Reference values from /work/shared/reference/textbook_rotor_5_9_1.md: the book's (Timoshenko)
-values as pinned in ROSS's public test suite (ross/tests/test_examples.py); the Rayleigh rows
-recomputed with ROSS 2.3.0 with shear deformation switched off.
+Reference values: the book's natural frequencies (Timoshenko elements, 6 elements) to two
+decimals, as the ROSS rotordynamics package pins them in its public test suite
+(ross/tests/test_examples.py, example 1); the Rayleigh rows are ROSS 2.3.0's results for the
+same rotor with shear deformation switched off (shear_effects=False), rounded to two decimals.
 """
 from __future__ import annotations
 
@@ -12,26 +13,27 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from exudyn_drive.fe import Disc, Material, PointSpring, Section, Shaft, ShaftMatrices
+from exudyn_drive.fe import Bearing, Disc, Material, Section, Shaft, ShaftMatrices
 
 STEEL = Material(E=211e9, G=81.2e9, density=7810.0)
 RPM_4000 = 4000 * 2 * math.pi / 60
 
 BOOK_0 = [86.66, 86.66, 274.31, 274.31, 716.78, 716.78]            # book, Timoshenko, 0 rpm
+BOOK_4000 = [85.39, 87.80, 251.78, 294.71, 600.18, 827.08]         # book, Timoshenko, 4000 rpm
 RAYLEIGH_6_0 = [86.71, 86.71, 274.75, 274.75, 717.11, 717.11]      # ROSS 2.3.0, no shear
 RAYLEIGH_6_4000 = [85.44, 87.85, 252.11, 295.30, 600.51, 827.71]   # ROSS 2.3.0, no shear
 RAYLEIGH_48_0 = [86.71, 86.71, 274.74, 274.74, 716.95, 716.95]     # ROSS 2.3.0, no shear
 TORSION_MODE = 650.41                                              # reference file, not bending
 
 
-def _rotor(n_el: int) -> Shaft:
+def _rotor(n_el: int, shear: bool = False) -> Shaft:
     assert n_el % 3 == 0
-    sections = [Section(1.5 / n_el, 0.05, STEEL) for _ in range(n_el)]
-    discs = [Disc.from_geometry(n_el // 3, 0.28, 0.05, 0.07, STEEL.density),       # x = 0.5 m
-             Disc.from_geometry(2 * n_el // 3, 0.35, 0.05, 0.07, STEEL.density)]   # x = 1.0 m
-    bearing = (0.0, 1e6, 1e6, 0.0, 0.0, 0.0)
-    springs = [PointSpring(0, bearing), PointSpring(n_el, bearing)]
-    return Shaft.from_sections(sections, discs, springs)
+    sections = [Section(1.5 / n_el, 0.05, STEEL, shear=shear) for _ in range(n_el)]
+    disc = dict(inner_diameter=0.05, thickness=0.07, density=STEEL.density)
+    discs = [Disc.from_geometry(n_el // 3, outer_diameter=0.28, **disc),        # x = 0.5 m
+             Disc.from_geometry(2 * n_el // 3, outer_diameter=0.35, **disc)]    # x = 1.0 m
+    bearings = [Bearing(node, k_vv=1e6, k_ww=1e6) for node in (0, n_el)]
+    return Shaft.from_sections(sections, discs, bearings=bearings)
 
 
 def _lateral_mask(mats: ShaftMatrices) -> np.ndarray:
@@ -83,15 +85,20 @@ def test_non_lateral_modes_at_0rpm() -> None:
     assert np.min(np.abs(other - TORSION_MODE)) / TORSION_MODE < 1e-4
 
 
+# The Rayleigh references carry two decimals: agreement to their rounding (0.005 rad/s) is
+# agreement to 0.0057 % or better for the lowest pair.
+ROUNDING = 0.005 + 1e-9
+
+
 def test_lateral_frequencies_0rpm_6_elements() -> None:
     lateral = _lateral_0rpm(6)
-    np.testing.assert_allclose(lateral, RAYLEIGH_6_0, rtol=1e-4)
+    np.testing.assert_allclose(lateral, RAYLEIGH_6_0, rtol=0, atol=ROUNDING)
     np.testing.assert_allclose(lateral, BOOK_0, rtol=2e-3)
 
 
 def test_lateral_frequencies_0rpm_48_elements() -> None:
     lateral = _lateral_0rpm(48)
-    np.testing.assert_allclose(lateral, RAYLEIGH_48_0, rtol=1e-4)
+    np.testing.assert_allclose(lateral, RAYLEIGH_48_0, rtol=0, atol=ROUNDING)
     np.testing.assert_allclose(lateral, BOOK_0, rtol=2e-3)
 
 
@@ -117,7 +124,7 @@ def test_lateral_frequencies_4000rpm_gyroscopic() -> None:
             found.append((lam[i].imag, _whirl(q, 2), abs(lam[i].real)))
     found.sort()
     omega = np.array([f[0] for f in found[:6]])
-    np.testing.assert_allclose(omega, RAYLEIGH_6_4000, rtol=2e-4)
+    np.testing.assert_allclose(omega, RAYLEIGH_6_4000, rtol=0, atol=ROUNDING)
     np.testing.assert_allclose(omega, [85.39, 87.80, 251.78, 294.71, 600.18, 827.08],
                                rtol=3e-3)  # book Timoshenko row at 4000 rpm
     # undamped: purely imaginary eigenvalues
@@ -126,3 +133,44 @@ def test_lateral_frequencies_4000rpm_gyroscopic() -> None:
     whirl = [f[1] for f in found[:6]]
     assert whirl[0] < -0.1 and whirl[1] > 0.1
     assert whirl[2] < -0.1 and whirl[3] > 0.1
+
+
+def _lateral(shaft: Shaft, speed: float, count: int = 6):
+    m = shaft.modes(speed)
+    return m.select([k == "lateral" for k in m.kinds]).select(range(count))
+
+
+@pytest.mark.parametrize("rpm,book", [(0, BOOK_0), (4000, BOOK_4000)])
+def test_timoshenko_rows_of_the_book(rpm: int, book: list[float]) -> None:
+    lat = _lateral(_rotor(6, shear=True), rpm * 2 * math.pi / 60)
+    np.testing.assert_allclose(lat.damped_frequencies, book, rtol=1e-3)
+    # measured: 4.7e-5 at worst (87.796 against the book's 87.80 at 4000 rpm)
+    np.testing.assert_allclose(lat.damped_frequencies, book, rtol=5e-5)
+    np.testing.assert_allclose(lat.damping_ratios, 0.0, atol=1e-9)     # undamped rotor
+    assert lat.whirl == ("backward", "forward") * 3                    # at rest: the circular pair
+
+
+@pytest.mark.parametrize("shear", [False, True])
+def test_shaft_modes_reproduce_the_rayleigh_and_timoshenko_rows_at_4000rpm(shear: bool) -> None:
+    lat = _lateral(_rotor(6, shear=shear), RPM_4000)
+    ref = BOOK_4000 if shear else RAYLEIGH_6_4000
+    np.testing.assert_allclose(lat.damped_frequencies, ref, rtol=5e-5 if shear else 0, atol=0 if shear else ROUNDING)
+    assert lat.whirl == ("backward", "forward") * 3
+    assert np.all(np.abs(lat.kappa[:, 1]) > 0.5)                       # the lowest forward whirl: near-circular
+
+
+def test_shear_lowers_every_bending_frequency() -> None:
+    ray = _lateral(_rotor(6), RPM_4000).damped_frequencies
+    tim = _lateral(_rotor(6, shear=True), RPM_4000).damped_frequencies
+    assert np.all(tim < ray)
+
+
+def test_forward_whirl_stiffens_and_backward_softens_with_spin() -> None:
+    shaft = _rotor(6, shear=True)
+    speeds = np.linspace(0.0, 2 * RPM_4000, 9)
+    table = np.array([_lateral(shaft, s).damped_frequencies for s in speeds])
+    whirl = [_lateral(shaft, s).whirl for s in speeds[1:]]
+    assert all(w == ("backward", "forward") * 3 for w in whirl)
+    forward, backward = table[:, 1::2], table[:, 0::2]
+    assert np.all(np.diff(forward, axis=0) > 0.0)
+    assert np.all(np.diff(backward, axis=0) < 0.0)

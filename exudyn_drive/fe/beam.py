@@ -1,4 +1,4 @@
-"""Rayleigh beam element of a circular (hollow) shaft: 2 nodes, 6 coordinates per node.
+"""Beam elements of a circular (hollow) shaft, Rayleigh or Timoshenko: 2 nodes, 6 coordinates per node.
 
 Node coordinates, shaft-local frame with x along the axis: q = [u, v, w, phi, theta, psi].
 Element coordinates are [q_i, q_j] (12 entries).
@@ -10,7 +10,10 @@ Element coordinates are [q_i, q_j] (12 entries).
   Friswell et al. 2010, ch. 5).  The x-z matrices are the x-y ones with the sign of the rotation
   coordinates flipped, ``T = diag(1, -1, 1, -1)``, because theta = -dw/dx;
 * gyroscopic matrix for unit spin about +x (Nelson & McVaugh 1976; Friswell et al. 2010, ch. 5),
-  sign convention as in :mod:`exudyn_drive.fe.rigid`: ``M q'' + Omega G q' + K q = f``.
+  sign convention as in :mod:`exudyn_drive.fe.rigid`: ``M q'' + Omega G q' + K q = f``;
+* ``Section(..., shear=True)``: the Timoshenko element (shear deformation, rotary inertia,
+  gyroscopic matrix) of :mod:`exudyn_drive.fe.timoshenko`; psi, theta are then the rotations of
+  the cross-section.  ``shear=False`` (the default) is the Rayleigh element, unchanged.
 """
 from __future__ import annotations
 
@@ -18,6 +21,9 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+
+from ..errors import DriveInputError
+from .timoshenko import cowper_shear_coefficient, poisson_ratio, timoshenko_bending_patterns
 
 # Element-coordinate indices (12 per element) of each sub-problem, in the order used below.
 _AXIAL = [0, 6]                 # u_i, u_j
@@ -33,7 +39,7 @@ def _positive(name: str, value: float) -> None:
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        raise DriveInputError(f"{name} must be positive and finite, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -51,22 +57,37 @@ class Material:
 
 @dataclass(frozen=True)
 class Section:
-    """Uniform circular (optionally hollow) shaft element."""
+    """Uniform circular (optionally hollow) shaft element; ``shear=True``: Timoshenko, else Rayleigh.
+
+    The Timoshenko element needs the shear coefficient of Cowper's expression
+    (:func:`exudyn_drive.fe.timoshenko.cowper_shear_coefficient`, the one Friswell et al. 2010,
+    ch. 5, use for hollow circular shafts), defined only for a Poisson's ratio
+    nu = E / (2 G) - 1 in (-1, 0.5]; a section with shear=True outside it is refused.
+    """
 
     length: float
     outer_diameter: float
     material: Material
     inner_diameter: float = 0.0
+    shear: bool = False
 
     def __post_init__(self) -> None:
         _positive("length", self.length)
         _positive("outer_diameter", self.outer_diameter)
         if not (math.isfinite(float(self.inner_diameter))
                 and 0.0 <= self.inner_diameter < self.outer_diameter):
-            raise ValueError("inner_diameter must satisfy 0 <= inner_diameter < outer_diameter, "
-                             f"got {self.inner_diameter!r}")
+            raise DriveInputError("inner_diameter must satisfy 0 <= inner_diameter < outer_diameter, "
+                                  f"got {self.inner_diameter!r}")
         if not isinstance(self.material, Material):
-            raise ValueError(f"material must be a Material, got {self.material!r}")
+            raise DriveInputError(f"material must be a Material, got {self.material!r}")
+        if not isinstance(self.shear, bool):
+            raise DriveInputError(f"shear must be True (Timoshenko) or False (Rayleigh), got {self.shear!r}")
+        if self.shear:
+            nu = poisson_ratio(self.material.E, self.material.G)
+            if not -1.0 < nu <= 0.5:
+                raise DriveInputError(
+                    f"shear=True: the shear coefficient is undefined for E = {self.material.E:g} Pa, "
+                    f"G = {self.material.G:g} Pa (Poisson's ratio E/(2G) - 1 = {nu:.4g}, expected in (-1, 0.5])")
 
     @property
     def area(self) -> float:
@@ -82,6 +103,23 @@ class Section:
     def polar_moment(self) -> float:
         """Polar moment of area J = 2 I (also the torsion constant of a circular tube)."""
         return 2.0 * self.second_moment
+
+    @property
+    def shear_coefficient(self) -> float:
+        """kappa of Cowper's expression for this section and material (whether or not shear is on)."""
+        try:
+            return cowper_shear_coefficient(poisson_ratio(self.material.E, self.material.G),
+                                            self.inner_diameter / self.outer_diameter)
+        except ValueError as exc:
+            raise DriveInputError(f"shear coefficient undefined: {exc}") from None
+
+    @property
+    def shear_parameter(self) -> float:
+        """Phi = 12 E I / (kappa G A L^2) with shear on, 0 for the Rayleigh element."""
+        if not self.shear:
+            return 0.0
+        mat = self.material
+        return 12.0 * mat.E * self.second_moment / (self.shear_coefficient * mat.G * self.area * self.length**2)
 
 
 def _bending_patterns(length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -106,8 +144,48 @@ def _bending_patterns(length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return k, mt, mr
 
 
+def beam_matrices(section: Section) -> tuple[np.ndarray, np.ndarray]:
+    """(12, 12) mass and stiffness (M, K) of the section: Timoshenko if ``section.shear``, else Rayleigh."""
+    return timoshenko_beam_matrices(section) if section.shear else rayleigh_beam_matrices(section)
+
+
+def _assemble(section: Section, kb: np.ndarray, mb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Axial, torsion and the two bending planes of one element into (12, 12) M, K."""
+    L, mat = section.length, section.material
+    A, J, rho = section.area, section.polar_moment, mat.density
+    bar_k = np.array([[1.0, -1.0], [-1.0, 1.0]]) / L
+    bar_m = np.array([[2.0, 1.0], [1.0, 2.0]]) * L / 6.0
+    M = np.zeros((12, 12))
+    K = np.zeros((12, 12))
+    K[np.ix_(_AXIAL, _AXIAL)] = mat.E * A * bar_k
+    M[np.ix_(_AXIAL, _AXIAL)] = rho * A * bar_m
+    K[np.ix_(_TORSION, _TORSION)] = mat.G * J * bar_k
+    M[np.ix_(_TORSION, _TORSION)] = rho * J * bar_m
+    K[np.ix_(_XY, _XY)] = kb
+    M[np.ix_(_XY, _XY)] = mb
+    K[np.ix_(_XZ, _XZ)] = _FLIP @ kb @ _FLIP
+    M[np.ix_(_XZ, _XZ)] = _FLIP @ mb @ _FLIP
+    return M, K
+
+
+def timoshenko_beam_matrices(section: Section) -> tuple[np.ndarray, np.ndarray]:
+    """(12, 12) mass and stiffness (M, K) of the Timoshenko element (shear parameter of the section,
+    computed with shear on whatever ``section.shear`` says); axial and torsion as the Rayleigh element."""
+    L, mat = section.length, section.material
+    phi = section.shear_parameter if section.shear else _shear_on(section).shear_parameter
+    kb, mt, mr = timoshenko_bending_patterns(L, phi)
+    kb = mat.E * section.second_moment / L**3 * kb
+    mb = mat.density * section.area * L / 420.0 * mt + mat.density * section.second_moment / (30.0 * L) * mr
+    return _assemble(section, kb, mb)
+
+
+def _shear_on(section: Section) -> Section:
+    return Section(section.length, section.outer_diameter, section.material, section.inner_diameter, shear=True)
+
+
 def rayleigh_beam_matrices(section: Section) -> tuple[np.ndarray, np.ndarray]:
-    """Return the (12, 12) mass and stiffness matrices (M, K) of a Rayleigh shaft element.
+    """Return the (12, 12) mass and stiffness matrices (M, K) of a Rayleigh shaft element
+    (whatever ``section.shear`` says; :func:`beam_matrices` follows it).
 
     Axial rod EA/L [[1,-1],[-1,1]], rho A L/6 [[2,1],[1,2]]; torsion GJ/L [[1,-1],[-1,1]],
     rho J L/6 [[2,1],[1,2]]; bending EI/L^3 (Hermite), rho A L/420 (consistent) plus
@@ -136,7 +214,8 @@ def rayleigh_beam_matrices(section: Section) -> tuple[np.ndarray, np.ndarray]:
 
 
 def beam_gyroscopic_matrix(section: Section) -> np.ndarray:
-    """Return the (12, 12) skew-symmetric gyroscopic matrix for unit spin about +x.
+    """Return the (12, 12) skew-symmetric gyroscopic matrix for unit spin about +x
+    (Timoshenko shape functions if ``section.shear``, the Rayleigh ones otherwise).
 
     From the kinetic-energy term -rho J Omega int theta (dpsi/dt) dx, psi = dv/dx, theta = -dw/dx:
     G = 2 rho I (B_theta^T B_psi - B_psi^T B_theta) integrated over the element, i.e. the
@@ -145,7 +224,10 @@ def beam_gyroscopic_matrix(section: Section) -> np.ndarray:
     coupling is +rho J L on G[theta, psi], matching :meth:`Disc.gyroscopic_matrix`.
     """
     L = section.length
-    _, _, pattern = _bending_patterns(L)
+    if section.shear:
+        _, _, pattern = timoshenko_bending_patterns(L, section.shear_parameter)
+    else:
+        _, _, pattern = _bending_patterns(L)
     block = 2.0 * section.material.density * section.second_moment / (30.0 * L) * pattern @ _FLIP
     G = np.zeros((12, 12))
     G[np.ix_(_XY, _XZ)] = block       # rows v, psi; columns w, theta

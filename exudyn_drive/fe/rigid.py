@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from ..errors import DriveInputError
+
 THETA, PSI = 4, 5  # local indices of the rotations about y and z in a node's 6 coordinates
 
 
@@ -60,23 +62,26 @@ class Disc:
 
     def __post_init__(self) -> None:
         if int(self.node) != self.node or self.node < 0:
-            raise ValueError(f"node must be a non-negative integer, got {self.node!r}")
+            raise DriveInputError(f"Disc: node must be a non-negative integer, got {self.node!r}")
         for name in ("mass", "polar_inertia", "transverse_inertia"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be non-negative and finite, got {value!r}")
+                raise DriveInputError(f"Disc at node {self.node}: {name} must be non-negative and finite, "
+                                      f"got {value!r}")
 
     @classmethod
-    def from_geometry(cls, node: int, outer_diameter: float, inner_diameter: float,
-                      thickness: float, density: float) -> "Disc":
-        """Annular cylinder: m = rho pi (Ro^2 - Ri^2) t, Ip = m (Ro^2 + Ri^2) / 2,
-        Id = m (3 (Ro^2 + Ri^2) + t^2) / 12 (thick hollow cylinder, e.g. Friswell et al. 2010, ch. 5)."""
+    def from_geometry(cls, node: int, *, outer_diameter: float, thickness: float, density: float,
+                      inner_diameter: float = 0.0) -> "Disc":
+        """Annular cylinder (all sizes by name, m and kg/m^3): m = rho pi (Ro^2 - Ri^2) t,
+        Ip = m (Ro^2 + Ri^2) / 2, Id = m (3 (Ro^2 + Ri^2) + t^2) / 12 (thick hollow cylinder,
+        e.g. Friswell et al. 2010, ch. 5)."""
         for name, value in (("outer_diameter", outer_diameter), ("thickness", thickness),
                             ("density", density)):
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be positive and finite, got {value!r}")
-        if not (0.0 <= inner_diameter < outer_diameter):
-            raise ValueError(f"inner_diameter must satisfy 0 <= inner < outer, got {inner_diameter!r}")
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise DriveInputError(f"Disc.from_geometry: {name} must be positive and finite, got {value!r}")
+        if not (isinstance(inner_diameter, (int, float)) and 0.0 <= inner_diameter < outer_diameter):
+            raise DriveInputError(f"Disc.from_geometry: inner_diameter must satisfy 0 <= inner_diameter < "
+                                  f"outer_diameter = {outer_diameter!r}, got {inner_diameter!r}")
         ro2, ri2 = (outer_diameter / 2.0) ** 2, (inner_diameter / 2.0) ** 2
         m = density * math.pi * (ro2 - ri2) * thickness
         return cls(node, m, m * (ro2 + ri2) / 2.0, m * (3.0 * (ro2 + ri2) + thickness**2) / 12.0)
