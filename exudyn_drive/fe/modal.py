@@ -181,24 +181,25 @@ def rotor_modes(M: np.ndarray, D: np.ndarray, G: np.ndarray, K: np.ndarray, spee
     total = energy.sum(axis=0)
     lateral = np.zeros(M.shape[0], dtype=bool)
     lateral[iv] = lateral[iw] = True
-    whirl, kinds = [], []
-    for k in range(X.shape[1]):
-        share = float(energy[lateral, k].sum() / total[k]) if total[k] > 0 else 0.0
-        whirl.append(classify_whirl(kappa[:, k], amp[:, k], share))
-        kinds.append(_kind(energy[:, k], groups))
+    safe = np.where(total > 0.0, total, 1.0)
+    share = np.where(total > 0.0, energy[lateral, :].sum(axis=0) / safe, 0.0)
+    whirl = [classify_whirl(kappa[:, k], amp[:, k], float(share[k])) for k in range(X.shape[1])]
+    kinds = _kinds(energy, total, groups)
     nodes = tuple(range(len(pairs))) if orbit_nodes is None else tuple(int(n) for n in orbit_nodes)
     return Modes(float(speed), lam, X, kappa, nodes, tuple(whirl), tuple(kinds),
                  int(np.sum(rigid)), n_overdamped)
 
 
-def _kind(energy: np.ndarray, groups: Sequence[str] | None) -> str:
-    if groups is None or energy.sum() <= 0.0:
-        return ""
-    shares: dict[str, float] = {}
-    for g, e in zip(groups, energy):
-        shares[g] = shares.get(g, 0.0) + float(e)
-    name, value = max(shares.items(), key=lambda kv: kv[1])
-    return name if value > 0.9 * energy.sum() else "coupled"
+def _kinds(energy: np.ndarray, total: np.ndarray, groups: Sequence[str] | None) -> list[str]:
+    """Per mode: the group holding > 90 % of the kinetic energy, else "coupled" ("" without groups)."""
+    if groups is None:
+        return [""] * energy.shape[1]
+    names = sorted(set(groups))
+    onehot = np.array([[g == name for name in names] for g in groups], dtype=float)
+    shares = energy.T @ onehot                      # (n_modes, n_groups)
+    best = np.argmax(shares, axis=1)
+    return [names[b] if total[k] > 0 and shares[k, b] > 0.9 * total[k] else "coupled"
+            for k, b in enumerate(best)]
 
 
 def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ exact for a homogeneous constraint q_i = 0), not held by penalty springs.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 import math
 from typing import Callable, Mapping, Sequence
 
@@ -157,6 +158,19 @@ class Shaft:
         Bearings enter K and D with their coefficients at ``speed`` (rad/s); without bearings the
         result does not depend on it.
         """
+        base = self._base
+        M, K, G, D = (a.copy() for a in (base.M, base.K, base.G, base.D))
+        for bearing in self.bearings:
+            kb, cb = bearing.coefficients(speed)
+            idx = np.ix_([dof(bearing.node, "v"), dof(bearing.node, "w")],
+                         [dof(bearing.node, "v"), dof(bearing.node, "w")])
+            K[idx] += kb
+            D[idx] += cb
+        return ShaftMatrices(M, K, G, D)
+
+    @cached_property
+    def _base(self) -> ShaftMatrices:
+        """Elements, discs and point springs (everything that does not depend on the speed)."""
         n = 6 * self.n_nodes
         M, K, G, D = (np.zeros((n, n)) for _ in range(4))
         for e, sec in enumerate(self.sections):
@@ -173,12 +187,6 @@ class Shaft:
             idx = np.arange(6 * spring.node, 6 * spring.node + 6)
             K[idx, idx] += spring.stiffness
             D[idx, idx] += spring.damping
-        for bearing in self.bearings:
-            kb, cb = bearing.coefficients(speed)
-            idx = np.ix_([dof(bearing.node, "v"), dof(bearing.node, "w")],
-                         [dof(bearing.node, "v"), dof(bearing.node, "w")])
-            K[idx] += kb
-            D[idx] += cb
         return ShaftMatrices(M, K, G, D)
 
     def gyroscopic(self, spin: float) -> np.ndarray:
