@@ -151,7 +151,7 @@ def _order(h: np.ndarray, err: np.ndarray) -> float:
     return float(np.polyfit(np.log(h), np.log(np.abs(err)), 1)[0])
 
 
-LENGTH, DIAM = 0.5, 0.1       # L/D = 5: shear lowers the third pair by about 6 %
+LENGTH, DIAM = 0.5, 0.1       # L/D = 5: shear lowers the three pairs by 3.3, 10.4 and 17.6 %
 
 
 def test_pinned_pinned_at_rest_converges_h2() -> None:

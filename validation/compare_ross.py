@@ -1,6 +1,6 @@
 """The motor rotor shaft in our FE and in ROSS: natural frequencies and whirl at 0 and 3000 rpm.
 
-    pip install ross-rotordynamics          (or: pip install ".[ross]")
+    pip install ross-rotordynamics "plotly<6"     (or: pip install ".[ross]")
     python validation/compare_ross.py [--params FILE] [--markdown] [--rpm 0 3000]
 
 Both codes get the same input, built from the data set: the 15 shaft elements of the rotor
@@ -30,7 +30,7 @@ from exudyn_drive.fe import Bearing, Disc, PointSpring, Section, Shaft
 from exudyn_drive.parameters import load_parameters
 from exudyn_drive.parameters.schema import DriveParameters
 
-INSTALL = "ROSS is not installed: pip install ross-rotordynamics   (or pip install \".[ross]\")"
+INSTALL = "ROSS is not installed: pip install ross-rotordynamics \"plotly<6\"   (or pip install \".[ross]\")"
 RING_NODES = (PACKET_NODES[0] - 1, PACKET_NODES[-1] - 1)    # 0-based shaft nodes of paper nodes 6, 10
 B1, B2 = 2, 13                                             # 0-based shaft nodes of paper nodes 3, 14
 
@@ -141,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
             import ross  # noqa: F401
     except ImportError:
         print(INSTALL)
+        return 1
+    except Exception as exc:   # e.g. ROSS 2.3.0 under plotly 7: a ValueError while importing
+        print(f"ROSS is installed but does not import ({type(exc).__name__}); pip install \"plotly<6\" fixes ROSS 2.3.0")
         return 1
     p = load_parameters(args.params) if args.params else load_parameters()
     with _quiet():
