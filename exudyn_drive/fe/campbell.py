@@ -115,6 +115,9 @@ def campbell(system_at: SystemAt, speeds: Sequence[float], orders: Sequence[floa
     shapes = [cur.shapes]
     for speed in s[1:]:
         cand = modes_at(float(speed))
+        if len(cand) < n_modes:
+            raise DriveInputError(f"n_modes = {n_modes}: at speed {speed:g} rad/s the model has only "
+                                  f"{len(cand)} oscillatory modes to follow")
         cand = cand.select(range(min(len(cand), n_modes + spare)))
         pick, q = _follow(shapes[-1], cand)
         step = cand.select(pick)
