@@ -18,7 +18,8 @@ from exudyn_drive.analysis.modes import undamped_modes  # noqa: E402
 from exudyn_drive.errors import DriveInputError  # noqa: E402
 from exudyn_drive.multibody.build import build_exudyn  # noqa: E402
 from exudyn_drive.multibody.display import screen_size  # noqa: E402
-from exudyn_drive.multibody.graphics import COLOURS, add_graphics, build_meshes, stator_box  # noqa: E402
+from exudyn_drive.multibody.graphics import COLOURS, add_graphics  # noqa: E402
+from exudyn_drive.multibody.graphics_parts import build_meshes, stator_box  # noqa: E402
 from exudyn_drive.multibody.graphics_mesh import rot_xyz  # noqa: E402
 from exudyn_drive.multibody.items import DriveItems  # noqa: E402
 from exudyn_drive.multibody.render import (colour_fractions, is_blank, render_frames,  # noqa: E402
@@ -202,6 +203,21 @@ def test_rigid_rolling_is_left_out_and_elastic_modes_are_kept(drawn, model):
     raw = g.displacements(q0 + 1e-2 * elastic)
     g.without_rolling = True
     np.testing.assert_allclose(g.displacements(q0 + 1e-2 * elastic), raw, atol=1e-12 * np.abs(raw).max())
+
+
+def test_reduced_bodies_are_drawn_from_their_boundary_nodes(model):
+    """Craig-Bampton bodies keep only their coupling nodes: the others are drawn between them."""
+    d = build_exudyn(model, bodies="craig_bampton")
+    assert 4 not in d.nodes and 3 in d.nodes and 6 in d.nodes  # rotor node 4 lies between B1 (3) and the packet (6)
+    g = add_graphics(d.mbs, model, DriveItems(nodes=dict(d.nodes)), without_rolling=False)
+    d.mbs.Assemble()
+    q = _q0(d)
+    q[d.mbs.GetNodeODE2Index(d.nodes[6]) + 2] += 1e-3  # node 6 sideways by 1 mm
+    D = g.displacements(q)
+    x = {n: model.geometry.positions[n][0] for n in (3, 4, 5, 6)}
+    for n in (4, 5):  # linear between node 3 (at rest) and node 6
+        assert D[n, 2] == pytest.approx(1e-3 * (x[n] - x[3]) / (x[6] - x[3]), rel=1e-12)
+    assert len(g.graphics_data(q)[0]["points"]) == len(g.graphics_data(_q0(d))[0]["points"]) > 0
 
 
 def test_graphics_cost_nothing_while_solving_without_a_renderer(drawn):

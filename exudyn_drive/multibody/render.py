@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import DriveInputError
 from ..files import TMP_PREFIX, atomic_path
 from .display import x_display
-from .graphics import COLOURS
+from .graphics_parts import COLOURS
 
 DEFAULT_SIZE = (800, 600)
 DEFAULT_VIEW = (25.0, 35.0)  # camera azimuth from +z (forward) towards +x (axle), elevation [deg]
