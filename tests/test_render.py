@@ -16,7 +16,7 @@ exu = pytest.importorskip("exudyn")
 
 from exudyn_drive.analysis.modes import undamped_modes  # noqa: E402
 from exudyn_drive.errors import DriveInputError  # noqa: E402
-from exudyn_drive.multibody.build import build_exudyn  # noqa: E402
+from exudyn_drive.multibody.system import build_exudyn  # noqa: E402
 from exudyn_drive.multibody.display import screen_size  # noqa: E402
 from exudyn_drive.multibody.graphics import COLOURS, add_graphics  # noqa: E402
 from exudyn_drive.multibody.graphics_parts import build_meshes, stator_box  # noqa: E402
@@ -24,7 +24,7 @@ from exudyn_drive.multibody.graphics_mesh import rot_xyz  # noqa: E402
 from exudyn_drive.multibody.items import DriveItems  # noqa: E402
 from exudyn_drive.multibody.render import (colour_fractions, is_blank, render_frames,  # noqa: E402
                                            states_from_solution_file, write_gif)
-from exudyn_drive.multibody.solve import simulation_settings  # noqa: E402
+from exudyn_drive.multibody.settings import solver_settings as simulation_settings  # noqa: E402
 
 HAVE_XVFB = any(os.access(os.path.join(p, "Xvfb"), os.X_OK) for p in os.environ.get("PATH", "").split(os.pathsep))
 # the components whose colours a frame of the default drive must show (greys cannot be told by hue)
@@ -34,7 +34,7 @@ SHOWN = ("rotor_shaft", "packet", "rings", "gears", "stator", "hollow_shaft", "c
 def drive_with_graphics(model, **options):
     """Today's build wrapped in DriveItems (paper node -> Exudyn node), graphics added, assembled."""
     d = build_exudyn(model)
-    g = add_graphics(d.mbs, model, DriveItems(nodes=dict(d.nodes)), **options)
+    g = add_graphics(d.mbs, model, d.items, **options)
     d.mbs.Assemble()
     return d, g
 
@@ -156,7 +156,7 @@ def test_vertices_follow_their_node_magnified(drawn, model):
     g.scale, g.without_rolling = 50.0, False  # (a single node's turn has a share in the rolling mode)
     base = _points(g.graphics_data(q0)[0])
     q = q0.copy()
-    i16 = d.mbs.GetNodeODE2Index(d.nodes[16])
+    i16 = d.mbs.GetNodeODE2Index(d.items.nodes[16])
     q[i16 + 1] += 1e-4  # pinion node up by 0.1 mm
     q[i16 + 3] += 2e-3  # and turned about the axle direction
     moved = _points(g.graphics_data(q)[0])
@@ -174,7 +174,7 @@ def test_gearbox_wheel_turns_with_the_stator_and_phi_19(drawn, model):
     d, g = drawn
     q0 = _q0(d)
     q = q0.copy()
-    i20, i19 = d.mbs.GetNodeODE2Index(d.nodes[20]), d.mbs.GetNodeODE2Index(d.nodes[19])
+    i20, i19 = d.mbs.GetNodeODE2Index(d.items.nodes[20]), d.mbs.GetNodeODE2Index(d.items.nodes[19])
     turn = np.array([1e-3, -2e-3, 5e-4])
     q[i20 + 3: i20 + 6] += turn
     q[i19] += 3e-3
@@ -208,11 +208,11 @@ def test_rigid_rolling_is_left_out_and_elastic_modes_are_kept(drawn, model):
 def test_reduced_bodies_are_drawn_from_their_boundary_nodes(model):
     """Craig-Bampton bodies keep only their coupling nodes: the others are drawn between them."""
     d = build_exudyn(model, bodies="craig_bampton")
-    assert 4 not in d.nodes and 3 in d.nodes and 6 in d.nodes  # rotor node 4 lies between B1 (3) and the packet (6)
-    g = add_graphics(d.mbs, model, DriveItems(nodes=dict(d.nodes)), without_rolling=False)
+    assert 4 not in d.items.nodes and 3 in d.items.nodes and 6 in d.items.nodes  # rotor node 4 lies between B1 (3) and the packet (6)
+    g = add_graphics(d.mbs, model, d.items, without_rolling=False)
     d.mbs.Assemble()
     q = _q0(d)
-    q[d.mbs.GetNodeODE2Index(d.nodes[6]) + 2] += 1e-3  # node 6 sideways by 1 mm
+    q[d.mbs.GetNodeODE2Index(d.items.nodes[6]) + 2] += 1e-3  # node 6 sideways by 1 mm
     D = g.displacements(q)
     x = {n: model.geometry.positions[n][0] for n in (3, 4, 5, 6)}
     for n in (4, 5):  # linear between node 3 (at rest) and node 6
@@ -374,7 +374,7 @@ def test_a_display_that_cannot_start_is_a_one_line_error_with_no_output(drawn, t
 
 def test_bad_graphics_options_are_one_line_errors(model, drawn):
     d, _ = drawn
-    items = DriveItems(nodes=dict(d.nodes))
+    items = d.items
     for kw, word in (({"scale": -1}, "scale"), ({"scale": "big"}, "scale"), ({"relative_to": "static"}, "relative_to"),
                      ({"tiles": 2}, "tiles")):
         with pytest.raises(DriveInputError) as err:
