@@ -104,7 +104,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     model = _model(args)
     what = "full 187 DOF" if kw.get("modes") is None else f"{kw['modes']} modes"
     if kw.get("bodies") == "craig_bampton":
-        from .multibody.build import CB_MODES_DEFAULT
+        from .multibody.options import CB_MODES_DEFAULT
 
         what = f"Craig-Bampton bodies, {kw.get('cb_modes', CB_MODES_DEFAULT)} fixed-interface modes each"
     solver = (kw["solver"] if kw["engine"] == "matrix" else

@@ -62,3 +62,11 @@ def test_output_path_that_is_a_file_is_refused(tmp_path, capsys):
     f.write_text("x")
     assert main(["run", "--t-end", "0.001", "--out", str(f)]) == 2
     assert "exists and is not a folder" in capsys.readouterr().err
+
+
+def test_run_with_craig_bampton_bodies_writes_its_files(tmp_path):
+    """The Exudyn engine's reduced bodies from the command line (default fixed-interface modes)."""
+    out = tmp_path / "cb"
+    assert main(["run", "--bodies", "craig_bampton", "--t-end", "0.002", "--no-figures", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] and summary["samples"] == 21
