@@ -99,7 +99,8 @@ def operating_spins(p: DriveParameters) -> tuple[float, float]:
 def rotor_shaft(p: DriveParameters) -> FlexibleBody:
     r, mat = p.rotor, _steel(p)
     x = r.node_x
-    sections = [Section(length=x[e + 1] - x[e], outer_diameter=r.element_outer_diameter[e], material=mat,
+    shear = p.model.shear
+    sections = [Section(length=x[e + 1] - x[e], outer_diameter=r.element_outer_diameter[e], material=mat, shear=shear,
                         inner_diameter=r.element_inner_diameter[e]) for e in range(15)]
     discs = [Disc(node - 1, r.packet_body_mass, r.packet_body_polar_inertia, r.packet_body_transverse_inertia)
              for node in dofs.PACKET_NODES]
@@ -111,7 +112,7 @@ def rotor_shaft(p: DriveParameters) -> FlexibleBody:
 def hollow_shaft(p: DriveParameters) -> FlexibleBody:
     h, mat = p.hollow_shaft, _steel(p)
     x = h.node_x
-    sections = [Section(length=x[e + 1] - x[e], outer_diameter=h.outer_diameter, material=mat,
+    sections = [Section(length=x[e + 1] - x[e], outer_diameter=h.outer_diameter, material=mat, shear=p.model.shear,
                         inner_diameter=h.inner_diameter) for e in range(4)]
     discs = (Disc(0, h.disc_21_mass, h.disc_21_polar_inertia, h.disc_21_transverse_inertia),
              Disc(4, h.disc_25_mass, h.disc_25_polar_inertia, h.disc_25_transverse_inertia))
@@ -122,7 +123,8 @@ def hollow_shaft(p: DriveParameters) -> FlexibleBody:
 def wheelset(p: DriveParameters) -> FlexibleBody:
     w, mat = p.wheelset, _steel(p)
     x = w.node_x
-    sections = [Section(length=x[e + 1] - x[e], outer_diameter=w.axle_diameter, material=mat) for e in range(6)]
+    sections = [Section(length=x[e + 1] - x[e], outer_diameter=w.axle_diameter, material=mat, shear=p.model.shear)
+                for e in range(6)]
     discs = (Disc(1, w.journal_mass, 0.0, 0.0),
              Disc(2, w.wheel_mass, w.wheel_polar_inertia, w.wheel_transverse_inertia),
              Disc(4, w.wheel_mass, w.wheel_polar_inertia, w.wheel_transverse_inertia),

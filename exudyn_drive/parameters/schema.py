@@ -33,6 +33,7 @@ class ModelOptions:
     """Which physics the model includes beyond the paper's."""
 
     gyroscopic: bool = field(metadata={"unit": "", "check": "bool"})
+    shear: bool = field(metadata={"unit": "", "check": "bool"})
 
 
 @dataclass(frozen=True)
