@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from exudyn_drive.drive import dofs
+from exudyn_drive.drive import DriveModel, dofs
 
 
 def test_coordinates_follow_table_1():
@@ -74,6 +74,31 @@ def test_damping_of_eq_27_contains_the_creep_blocks(model):
     for c in model.contacts:
         s = dofs.node_start(c.node)
         np.testing.assert_allclose(model.B_ad[s:s + 6, s:s + 6], c.B_bar)
-    sym = B - model.B_ad
+    sym = B - model.B_ad - model.G  # the dissipative part: symmetric, positive semi-definite
     np.testing.assert_allclose(sym, sym.T, atol=1e-9 * np.abs(sym).max())
     assert np.linalg.eigvalsh(sym).min() > -1e-9 * np.abs(sym).max()
+
+
+def test_gyroscopic_matrix_is_the_spinning_parts_polar_inertia_times_their_spin(model, params):
+    """G is skew (gyroscopic forces do no work) and carries, per spinning part, Omega I_p on its tilts:
+    the rotor's packet bodies and pinion at Omega_R = v/r r_G/r_P, the wheels at v/r, the gearbox wheel's
+    I_G at v/r on the stator's tilts (fe/rigid.py sign convention: G[theta, psi] = +I_p)."""
+    G = model.G
+    np.testing.assert_allclose(G, -G.T, atol=0)
+    v, r = params.operating_point.speed, params.wheel_rail.r
+    omega_W = v / r
+    omega_R = omega_W * params.gear.r_G / params.gear.r_P
+    assert omega_R == pytest.approx(313.04, rel=1e-4) and omega_W == pytest.approx(88.89, rel=1e-4)
+    th, ps = dofs.index("theta_20"), dofs.index("psi_20")
+    assert G[th, ps] == pytest.approx(params.gearbox_wheel.I_G * omega_W, rel=1e-12)  # nothing else on node 20
+    # a ring (rigid, on its own node): I_polar Omega_R, nothing else on its tilts
+    th, ps = dofs.index("theta_17"), dofs.index("psi_17")
+    assert G[th, ps] == pytest.approx(params.rotor.ring_polar_inertia * omega_R, rel=1e-12)
+    # a wheel node: the wheel's polar inertia plus the axle's distributed share, at omega_W
+    th, ps = dofs.index("theta_28"), dofs.index("psi_28")
+    assert params.wheelset.wheel_polar_inertia * omega_W < G[th, ps] < 1.05 * params.wheelset.wheel_polar_inertia * omega_W
+    from dataclasses import replace
+
+    off = DriveModel.build(replace(params, model=replace(params.model, gyroscopic=False)))
+    assert not off.G.any()
+    np.testing.assert_allclose(off.B, model.B - model.G, rtol=0, atol=1e-12 * np.abs(model.B).max())

@@ -25,9 +25,13 @@ def _node_dofs(nodes, local_nodes):
 
 
 @pytest.fixture(scope="module")
-def rotor(model):
-    """The rotor shaft FE (96 coordinates) and its coupling nodes (paper numbers)."""
-    body = model.bodies[0]
+def rotor(params):
+    """The rotor shaft FE (96 coordinates) with Rayleigh elements (the docstrings' measured numbers)."""
+    from dataclasses import replace
+
+    from exudyn_drive.drive.subsystems import rotor_shaft
+
+    body = rotor_shaft(replace(params, model=replace(params.model, shear=False)))
     assert body.name == "rotor"
     return body, body.matrices
 

@@ -73,11 +73,17 @@ def test_structural_damping_does_not_act_on_the_rolling_mode(model):
     assert creep == pytest.approx(r**2 * sum(c.b11 * wi**2 for c, wi in zip(model.contacts, w)), rel=1e-10)
 
 
-def test_oscillatory_instability_starts_just_past_the_maximum(params):
-    """Oscillations need the negative creep damping to beat the structural one: past s_max."""
+@pytest.mark.parametrize("gyroscopic, bound", [(True, 1.05), (False, 1.01)])
+def test_oscillatory_instability_starts_just_past_the_maximum(params, gyroscopic, bound):
+    """Oscillations need the negative creep damping to beat the structural one: past s_max. Measured at
+    200 km/h: 1.0286 s_max with the gyroscopic terms (a wheelset bending-z mode at 22.1 Hz, coupled to
+    bending y by the wheels' spin), 1.0061 s_max without (the 29.4 Hz one)."""
+    from dataclasses import replace
+
+    params = replace(params, model=replace(params.model, gyroscopic=gyroscopic))
     v = 200.0
     s_max = DriveModel.build(params, speed=v / 3.6).law.maximum(v / 3.6)[0]
     s_osc = stability_boundary(params, v, s_max * (1 + 1e-6), 1.2 * s_max, oscillatory=True, xtol=1e-8)
-    assert s_max < s_osc < 1.02 * s_max
+    assert s_max < s_osc < bound * s_max
     row = stability_point(DriveModel.build(params, s0=0.5 * (s_max + s_osc), speed=v / 3.6))
     assert row["unstable [-]"] == 1 and row["oscillatory_unstable [-]"] == 0
