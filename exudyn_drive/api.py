@@ -18,7 +18,7 @@ ENGINE_OPTIONS = {
     "matrix": ("solver", "modes", "h"),
     "exudyn": ("h", "mesh_law", "creep", "stator", "rings", "bodies", "cb_modes", "spectral_radius",
                "track_events", "sparse", "q0", "before_solve", "simulation_settings", "verbose",
-               "exudyn_sensor_dir"),
+               "exudyn_sensor_dir", "solution_file", "graphics"),
 }
 
 

@@ -15,6 +15,9 @@ import signal
 import sys
 from pathlib import Path
 
+from .cli_workbench import add_commands as add_workbench_commands
+from .cli_workbench import add_run_options, install_files, place_in_scratch
+from .cli_workbench import run_options as workbench_options
 from .errors import DriveInputError
 from .parameters import load_parameters, parameter_table
 from .studies.cases import N_DOF, check_simulation, integration_step, uses_h
@@ -82,6 +85,9 @@ def run_options(args: argparse.Namespace) -> dict:
     exudyn_only = {"mesh_law": ("--mesh-law", args.mesh_law), "creep": ("--creep", args.creep),
                    "bodies": ("--bodies", args.bodies), "cb_modes": ("--cb-modes", args.cb_modes)}
     given = {key: value for key, (_opt, value) in exudyn_only.items() if value is not None}
+    workbench, names = workbench_options(args)
+    given.update(workbench)
+    exudyn_only.update({key: (names[key], value) for key, value in workbench.items()})
     for key, value in given.items():
         if key not in ENGINE_OPTIONS[engine]:
             other = next(e for e in ENGINE_OPTIONS if key in ENGINE_OPTIONS[e])
@@ -111,8 +117,10 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"generalized-alpha h = {kw['h']:g} s, {kw.get('mesh_law', 'symbolic')} mesh law")
     print(f"running the short circuit: engine {kw['engine']} ({solver}), {kw['mesh']} mesh, {what}, "
           f"t_end = {kw['t_end']} s ...", flush=True)
+    kw = place_in_scratch(kw)
     result = simulate(model, **kw)
     paths = result.write(out, overwrite=True, figures=not args.no_figures)
+    paths += install_files(kw, out, args.params)
     ev = result.event_summary()
     first = ev["first_mesh_opening_s"]
     print(f"done in {result.wall_time_s:.2f} s: first mesh opening "
@@ -197,6 +205,7 @@ def _add_run(sub) -> None:
                     help="Exudyn engine: full FE bodies (default) or Craig-Bampton reduced ones (coupling nodes kept)")
     sp.add_argument("--cb-modes", type=int, default=None, metavar="N",
                     help="fixed-interface modes per body for --bodies craig_bampton (default 8)")
+    add_run_options(sp)
     add_output(sp, "out/run")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     sp.set_defaults(func=cmd_run)
@@ -242,6 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies.cli_entry import add_commands
 
     add_commands(sub)  # sweep, load-map, stability-map
+    add_workbench_commands(sub, _model)  # view, animate
     sp = sub.add_parser("params", help="list the parameter set with units, labels and sources")
     sp.add_argument("--params", type=Path, metavar="FILE",
                     help="parameter file (TOML) overriding the default data; only the keys it names")

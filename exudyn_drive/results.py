@@ -83,6 +83,7 @@ class RunResult:
             "static_mesh_deformation_m": m.delta_static,
             "on_falling_branch": m.on_falling_branch,
             "diagnostics": self.diagnostics(),
+            **({"exudyn_build": self.info["build_options"]} if "build_options" in self.info else {}),
             "steady_motor_torque_Nm": m.torque.M_steady,
             "peaks": peaks,
             "wall_time_s": self.wall_time_s,

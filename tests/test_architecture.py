@@ -15,7 +15,8 @@ LAYERS = {
     "plots": 3, "results": 3,
     "reference": 4, "multibody": 4,
     "crosscheck": 5, "api": 5, "paper": 5, "figures": 5, "series": 5, "bench": 5, "studies": 5,
-    "cli": 6, "__init__": 6,
+    "workbench": 5,
+    "cli": 6, "cli_workbench": 6, "__init__": 6,
 }
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import io
 import time
+from dataclasses import asdict
 from pathlib import Path
 from typing import Callable
 
@@ -83,6 +84,13 @@ def collect(drive: ExudynDrive) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, drive.to_paper(q), drive.to_paper(qd)
 
 
+def write_solution_file(sim, path: str | Path, period: float) -> None:
+    """Exudyn's solution file for its SolutionViewer: binary, coordinates (no velocities), every ``period``."""
+    f = sim.solution.file
+    f.write, f.name, f.writePeriod, f.binary = True, str(path), float(period), True
+    f.export.velocities = f.export.accelerations = False
+
+
 def _check_run(t_end: float, h: float, output_step: float) -> None:
     if not (np.isfinite(t_end) and t_end > 0):
         raise DriveInputError(f"t_end = {t_end}: expected a positive duration in s")
@@ -117,7 +125,8 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
                q0: np.ndarray | None = None, stator: str = "linear", rings: str = "linear",
                bodies: str = "full", cb_modes=None, before_solve: Callable[[ExudynDrive], None] | None = None,
                simulation_settings=None, verbose: bool = False,
-               exudyn_sensor_dir: str | Path | None = None) -> RunResult:
+               exudyn_sensor_dir: str | Path | None = None, solution_file: str | Path | None = None,
+               graphics: bool | float = False) -> RunResult:
     """Simulate the fault with the Exudyn multibody model; output every ``output_step``.
 
     mesh, mesh_law, creep, stator, rings, bodies, cb_modes: how the drive is built (`BuildOptions`).
@@ -127,6 +136,9 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     assembled again after it. simulation_settings: an ``exudyn.SimulationSettings`` as the base and/or
     a dict of its fields, applied last (`settings.solver_settings`). verbose: Exudyn's own solver
     output and progress on stdout. exudyn_sensor_dir: also write Exudyn's sensor files there.
+    solution_file: write Exudyn's solution file (binary, coordinates, every output_step) for its
+    SolutionViewer. graphics: draw the drive (`graphics.add_graphics`; a number is the deformation scale);
+    nothing is drawn during the solve unless a renderer runs.
     The result keeps the system: ``result.drive``; the paper's quantities from Exudyn's own sensors
     are in ``result.exudyn_signals``.
     """
@@ -137,8 +149,14 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
                          rings=rings, bodies=bodies, **cb_kw)
     add_coordinate_record(drive)
     paper_sensors = add_paper_sensors(drive, exudyn_sensor_dir)
+    if graphics is not False:
+        from .graphics import add_graphics
+
+        drive.graphics = add_graphics(drive.mbs, model, drive.items, scale=1.0 if graphics is True else float(graphics))
     drive.simulation_settings = solver_settings(t_end, h, output_step, spectral_radius, sparse, verbose,
                                                 simulation_settings)
+    if solution_file is not None:
+        write_solution_file(drive.simulation_settings, solution_file, output_step)
     drive.mbs.Assemble()
     if before_solve is not None:
         try:
@@ -167,6 +185,7 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
             "creep": creep, "stator": stator, "rings": rings, "spectral_radius": spectral_radius,
             "linear_solver": "EigenSparse" if sparse else "EXUdense", "modified_newton": True, "build_s": t_build,
             "solve_s": t_solve, "n_ode2": drive.n_ode2, "inventory": drive.inventory, "bodies": bodies,
+            "build_options": asdict(drive.options),
             **solver_statistics(drive.mbs)}
     if drive.cb_info:
         info["craig_bampton"] = drive.cb_info

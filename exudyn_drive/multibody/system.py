@@ -50,6 +50,7 @@ class ExudynDrive:
     cb_info: dict = field(default_factory=dict)  # per body: boundary nodes, modes, frequencies, start residual
     sensors: list = field(default_factory=list)  # (sensor, ODE2 indices, velocity?) of the coordinate record
     simulation_settings: object | None = None  # the run's exudyn.SimulationSettings (set by run_exudyn)
+    graphics: object | None = None  # the drive's DriveGraphics, when drawn
 
     @property
     def n_ode2(self) -> int:

@@ -1,0 +1,123 @@
+"""Looking at the Exudyn model: frames and a GIF of the short circuit or of a mode shape, and Exudyn's
+SolutionViewer on a stored run. Exudyn's own renderer draws; without a screen a virtual display is used."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .drive.model import DriveModel
+from .errors import DriveInputError
+from .files import prepare_output_dir
+from .parameters import load_parameters
+
+SOLUTION_FILE = "exudyn_solution.sol"  # what `run --solution-file` leaves in the run folder
+PARAMS_FILE = "params.toml"  # the run's parameter file, copied beside it (when one was given)
+
+
+def _check(frames: int, scale: float | None, fps: float) -> None:
+    if int(frames) != frames or frames < 1:
+        raise DriveInputError(f"option --frames = {frames}: expected a number of frames >= 1")
+    if scale is not None and not (math.isfinite(scale) and scale > 0):
+        raise DriveInputError(f"option --scale = {scale}: expected a positive magnification of the deformation")
+    if not (math.isfinite(fps) and 0 < fps <= 100):
+        raise DriveInputError(f"option --fps = {fps}: expected frames per second in (0, 100]")
+
+
+def animate_run(model: DriveModel, out: str | Path, t_end: float = 0.02, frames: int = 10, scale: float | None = None,
+                fps: float = 10.0, overwrite: bool = False, size=(800, 600), **options) -> list[Path]:
+    """PNG frames and short_circuit.gif of the fault on the Exudyn model (options: `run_exudyn`'s).
+
+    scale: deformation magnification (None: chosen so the largest drawn motion is 5 cm).
+    """
+    from .multibody.display import x_display
+    from .multibody.render import render_frames, states_from_run, write_gif
+    from .multibody.solve import run_exudyn
+
+    _check(frames, scale, fps)
+    with x_display(size):  # no display, no run and no folder
+        out = prepare_output_dir(out, overwrite)
+        r = run_exudyn(model, t_end=t_end, graphics=True, **options)
+        if not r.complete:
+            raise DriveInputError(f"the run stopped early ({r.message}); nothing rendered")
+        drive = r.drive
+        states = states_from_run(r.t, drive.P @ r.q, frames)
+        drive.graphics.scale = scale if scale is not None else drive.graphics.suggest_scale(states)
+        paths = render_frames(drive.SC, drive.mbs, states, out, size=size, caption=drive.graphics.caption())
+    return paths + [write_gif(paths, Path(out) / "short_circuit.gif", fps)]
+
+
+def animate_mode(model: DriveModel, mode: int, out: str | Path, frames: int = 24, scale: float | None = None,
+                 fps: float = 12.0, overwrite: bool = False, size=(800, 600)) -> list[Path]:
+    """PNG frames and mode_<K>.gif of undamped mode K of eq. (37), numbered as `exudyn-drive modes`
+    lists them (1 = the rigid rolling of the drive chain, drawn turning)."""
+    from .analysis.modes import undamped_modes
+    from .multibody.display import x_display
+    from .multibody.graphics import add_graphics
+    from .multibody.render import animate_mode as render_mode, write_gif
+    from .multibody.system import build_exudyn
+
+    _check(frames, scale, fps)
+    und = undamped_modes(model)
+    n = len(und.frequencies_hz)
+    if int(mode) != mode or not 1 <= mode <= n:
+        raise DriveInputError(f"option --mode = {mode}: expected a mode number 1 ... {n} (exudyn-drive modes)")
+    k = int(mode) - 1
+    with x_display(size):
+        out = prepare_output_dir(out, overwrite)
+        drive = build_exudyn(model, mesh="linear")
+        g = add_graphics(drive.mbs, model, drive.items, scale=1.0 if scale is None else scale,
+                         without_rolling=k >= und.n_rigid)
+        drive.mbs.Assemble()
+        f = float(und.frequencies_hz[k])
+        amplitude = 0.3 if k < und.n_rigid else 0.02  # m: a visible turn of the wheel rim, or 2 cm of motion
+        paths = render_mode(drive.SC, drive.mbs, g, drive.P @ und.shapes[:, k], out, frames=frames,
+                            amplitude=amplitude, frequency_hz=f if f > 1e-3 else None, size=size,
+                            caption=f"mode {mode}: {f:.3f} Hz, {und.labels[k]}", prefix=f"mode_{mode}_")
+    return paths + [write_gif(paths, Path(out) / f"mode_{mode}.gif", fps)]
+
+
+def run_model(run_dir: str | Path) -> tuple[DriveModel, dict]:
+    """The model and the Exudyn build options of a run folder written by `exudyn-drive run`."""
+    run_dir = Path(run_dir)
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError) as e:
+        raise DriveInputError(f"run folder {str(run_dir)!r}: no readable summary.json ({e})") from None
+    if summary.get("engine") != "exudyn" or "exudyn_build" not in summary:
+        raise DriveInputError(f"run folder {str(run_dir)!r}: not a run of the Exudyn engine")
+    params_file = run_dir / PARAMS_FILE
+    params = load_parameters(params_file if params_file.exists() else None)
+    op = summary["operating_point"]
+    model = DriveModel.build(params, s0=op["s0"], speed=op["speed_kmh"] / 3.6)
+    return model, dict(summary["exudyn_build"])
+
+
+def view(run_dir: str | Path, scale: float = 1.0) -> None:
+    """Exudyn's SolutionViewer on the solution file of a run (``exudyn-drive run --solution-file``)."""
+    from exudyn.utilities import LoadSolutionFile
+
+    from .multibody.display import x_display
+    from .multibody.graphics import add_graphics
+    from .multibody.system import build_exudyn
+
+    run_dir = Path(run_dir)
+    solution = run_dir / SOLUTION_FILE
+    if not solution.is_file():
+        raise DriveInputError(f"run folder {str(run_dir)!r}: no {SOLUTION_FILE}; write one with exudyn-drive run "
+                              "--solution-file")
+    model, build = run_model(run_dir)
+    drive = build_exudyn(model, **build)
+    add_graphics(drive.mbs, model, drive.items, scale=scale)
+    drive.mbs.Assemble()
+    with x_display():
+        drive.mbs.SolutionViewer(LoadSolutionFile(str(solution), verbose=False))
+
+
+def solution_rows(run_dir: str | Path) -> np.ndarray:
+    """The rows of a run folder's solution file (time and coordinates), for checks and custom plots."""
+    from exudyn.utilities import LoadSolutionFile
+
+    return np.atleast_2d(LoadSolutionFile(str(Path(run_dir) / SOLUTION_FILE), verbose=False)["data"])

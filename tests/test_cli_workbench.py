@@ -1,0 +1,75 @@
+"""The workbench on the command line: Exudyn's own files beside sensors.csv, animate, view, their errors."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("exudyn")
+
+from exudyn_drive.cli import main  # noqa: E402
+from exudyn_drive.workbench import SOLUTION_FILE, run_model, solution_rows  # noqa: E402
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "exudyn_drive.cli", *map(str, args)], capture_output=True, text=True)
+
+
+def test_run_keeps_exudyns_sensor_files_and_solution_file_beside_sensors_csv(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--t-end", "0.005", "--no-figures", "--exudyn-sensors", "--solution-file", "--stator",
+                 "linear", "--set", "timeIntegration.newton.relativeTolerance=1e-9", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["exudyn_build"]["stator"] == "linear" and summary["samples"] == 51
+    # Exudyn's own sensor file: '#' header lines, then time and the bearing element's generalized forces
+    rows = np.loadtxt(out / "exudyn_sensors" / "bearing_B2_force.txt", comments="#", delimiter=",")
+    assert rows.shape == (51, 13)
+    np.testing.assert_allclose(rows[:, 0], np.arange(51) * 1e-4, atol=1e-12)
+    # the solution file holds the same samples; the run folder rebuilds the same model for the viewer
+    sol = solution_rows(out)
+    assert sol.shape[0] == 51
+    model, build = run_model(out)
+    assert model.s0 == summary["operating_point"]["s0"] and build["mesh_law"] == "symbolic"
+    assert not list(out.rglob(".tmp-*"))
+
+
+def test_animate_writes_non_blank_frames_and_a_gif_without_a_screen(tmp_path):
+    from PIL import Image
+
+    from exudyn_drive.multibody.render import colour_fractions, is_blank
+
+    out = tmp_path / "anim"
+    assert main(["animate", "--t-end", "0.004", "--frames", "3", "--out", str(out)]) == 0
+    frames = sorted(out.glob("frame*.png"))
+    assert len(frames) == 3
+    for f in frames:
+        assert not is_blank(f)
+        shares = colour_fractions(f)
+        assert shares["wheels"] > 0.01 and shares["packet"] > 0.001 and shares["gears"] > 0.001, shares  # the drive's colours are there
+    gif = Image.open(out / "short_circuit.gif")
+    assert gif.n_frames == 3
+
+
+@pytest.mark.parametrize("args, message", [
+    (["animate", "--frames", "0"], "option --frames = 0"),
+    (["animate", "--scale", "-1"], "option --scale = -1"),
+    (["animate", "--mode", "999"], "option --mode = 999"),
+    (["run", "--set", "timeIntegration.newton.relativeTolerence=1e-8"], "did you mean 'timeIntegration.newton.relativeTolerance'"),
+    (["run", "--set", "nonsense"], "expected FIELD=VALUE"),
+    (["run", "--engine", "matrix", "--solution-file"], "option --solution-file"),
+])
+def test_bad_workbench_input_is_one_line_and_writes_nothing(tmp_path, args, message):
+    out = tmp_path / "nothing"
+    r = _cli(*args, "--out", out)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_view_needs_a_solution_file(tmp_path):
+    assert main(["run", "--t-end", "0.001", "--no-figures", "--out", str(tmp_path / "r")]) == 0
+    r = _cli("view", tmp_path / "r")
+    assert r.returncode == 2 and SOLUTION_FILE in r.stderr and "--solution-file" in r.stderr
+    r = _cli("view", tmp_path / "missing")
+    assert r.returncode == 2 and "summary.json" in r.stderr or SOLUTION_FILE in r.stderr
