@@ -11,7 +11,7 @@ import exudyn_drive as ed
 from exudyn_drive.paper import comparison_rows, default_runs, markdown
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ["short_circuit_200kmh", "speed_series", "creepage_series", "fault_phase", "your_drive"]
+SCENARIOS = ["short_circuit_200kmh", "speed_series", "creepage_series", "fault_phase", "your_drive", "exudyn_sensors"]
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
@@ -29,6 +29,9 @@ def test_scenario_runs_and_writes_parseable_outputs(tmp_path, name):
         with open(s.parent / "sensors.csv") as f:
             rows = list(csv.reader(f))
         assert rows[0][0] == "time [s]" and len(rows) == 102
+    if (out / "my_sensors.csv").exists():  # the analyst's own Exudyn sensors, exported
+        rows = list(csv.reader(open(out / "my_sensors.csv")))
+        assert rows[0][0] == "time [s]" and len(rows) == 102 and all(len(x) == 4 for x in rows)
     if (out / "series.csv").exists():
         rows = list(csv.reader(open(out / "series.csv")))
         assert len(rows) >= 3 and all(len(x) == len(rows[0]) for x in rows)
