@@ -1,0 +1,66 @@
+"""What the gyroscopic terms and the shear-deformable shafts change: eigenvalues and the paper's four signals.
+
+    python validation/physics_switches.py [--out out/physics_switches]
+
+Four variants of the default data ([model] gyroscopic, shear): both off (the paper's physics), each
+alone, both on (the default). The matrix engine's exact propagator, backlash mesh, 0.2 s. Writes
+physics_switches.md (the tables docs/model.md sect. 16 quotes) and prints it.
+"""
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+import exudyn_drive as ed
+from exudyn_drive.analysis.modes import damped_modes
+from exudyn_drive.files import prepare_output_dir, write_atomic
+from exudyn_drive.plots import PAPER_FIGURES
+
+VARIANTS = {"paper physics (both off)": (False, False), "gyroscopic only": (True, False),
+            "shear only": (False, True), "default (both on)": (True, True)}
+
+
+def variant(params, gyroscopic: bool, shear: bool) -> ed.DriveModel:
+    return ed.DriveModel.build(replace(params, model=replace(params.model, gyroscopic=gyroscopic, shear=shear)))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("out/physics_switches"))
+    args = ap.parse_args()
+    out = prepare_output_dir(args.out, overwrite=True)
+    params = ed.load_parameters()
+    models = {name: variant(params, *flags) for name, flags in VARIANTS.items()}
+    lines = ["# Gyroscopic terms and shear: what they change (default data, s0 = 0.005, 200 km/h)", "",
+             "## Lowest oscillatory damped eigenvalues [Hz] (label of the default's mode)", "",
+             "| # | " + " | ".join(VARIANTS) + " | label |", "|---|" + "---|" * (len(VARIANTS) + 1)]
+    modes = {name: [m for m in damped_modes(mdl) if m.oscillatory][:16] for name, mdl in models.items()}
+    for k in range(16):
+        cells = [f"{modes[n][k].re_hz:.3f} ± {modes[n][k].im_hz:.3f}i" for n in VARIANTS]
+        lines.append(f"| {k + 1} | " + " | ".join(cells) + f" | {modes['default (both on)'][k].label} |")
+    runs = {name: ed.simulate(mdl, "matrix", "backlash", 0.2) for name, mdl in models.items()}
+    ref = runs["paper physics (both off)"]
+    lines += ["", "## The paper's signals, backlash mesh, exact propagator, 0.2 s", "",
+              "peak of |signal|; RMS of the difference to the paper-physics run over the RMS of that run", "",
+              "| signal | " + " | ".join(VARIANTS) + " |", "|---|" + "---|" * len(VARIANTS)]
+    for sig, _title in PAPER_FIGURES.values():
+        r0 = ref.signal(sig).values
+        cells = []
+        for name in VARIANTS:
+            v = runs[name].signal(sig).values
+            rms = np.sqrt(np.mean((v - r0) ** 2)) / np.sqrt(np.mean(r0**2))
+            cells.append(f"{np.abs(v).max():.4g} {ref.signal(sig).unit}" + ("" if runs[name] is ref else f", {rms:.3f}"))
+        lines.append(f"| {sig} | " + " | ".join(cells) + " |")
+    lines += ["", "| mesh events | " + " | ".join(VARIANTS) + " |", "|---|" + "---|" * len(VARIANTS)]
+    ev = {n: r.event_summary() for n, r in runs.items()}
+    lines.append("| first opening [s] | " + " | ".join(f"{ev[n]['first_mesh_opening_s']:.6f}" for n in VARIANTS) + " |")
+    lines.append("| contact losses | " + " | ".join(str(ev[n]["mesh_contact_losses"]) for n in VARIANTS) + " |")
+    lines.append("| back-flank contacts | " + " | ".join(str(ev[n]["back_flank_contacts"]) for n in VARIANTS) + " |")
+    text = "\n".join(lines) + "\n"
+    write_atomic(out / "physics_switches.md", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
