@@ -25,6 +25,17 @@ def check_consistency(p: DriveParameters) -> list[str]:
     if abs(gamma - g.gamma) > TOL_ANGLE:
         err.append(f"key 'gear.gamma' = {math.degrees(g.gamma):.3f} deg: the layout puts the centre line at "
                    f"{math.degrees(gamma):.3f} deg from z (expected them equal)")
+    if (g.z_P > 0) != (g.z_G > 0):
+        err.append(f"key 'gear.z_P' = {g.z_P:g}, 'gear.z_G' = {g.z_G:g}: expected both tooth numbers or neither (0)")
+    elif g.z_P > 0:
+        for key, z in (("gear.z_P", g.z_P), ("gear.z_G", g.z_G)):
+            if z != int(z) or z < 5:
+                err.append(f"key {key!r} = {z:g}: expected a whole number of teeth >= 5")
+        if abs((g.z_G / g.z_P) / (g.r_G / g.r_P) - 1) > 1e-3:
+            err.append(f"key 'gear.z_G' / 'gear.z_P' = {g.z_G:g} / {g.z_P:g} = {g.z_G / g.z_P:.5f}: contradicts "
+                       f"r_G / r_P = {g.r_G / g.r_P:.5f} by more than 0.1 %")
+    if not 0 <= g.k_G_variation < 0.5:
+        err.append(f"key 'gear.k_G_variation' = {g.k_G_variation:g}: expected an amplitude in [0, 0.5)")
     x16 = lay.rotor_x_origin - rot.node_x[-1]
     if abs(x16 - p19[0]) > TOL_LENGTH:
         err.append(f"key 'layout.point_19' x = {p19[0]} m: the pinion (rotor node 16) is at x_S = {x16:.4f} m, "

@@ -113,6 +113,9 @@ class Gear:
     k_G: float = p("N/m")
     beta_G: float = p("s", "nonnegative")
     u_G: float = p("m")
+    z_P: float = p("-", "nonnegative")  # teeth of the pinion (0: not given)
+    z_G: float = p("-", "nonnegative")  # teeth of the gearbox wheel (0: not given)
+    k_G_variation: float = p("-", "nonnegative")  # amplitude of k_G(theta) over one tooth pitch, in [0, 0.5)
 
 
 @dataclass(frozen=True)
