@@ -4,77 +4,124 @@ Within one mesh regime the system is linear and time-invariant, and the short-ci
 M(t) = -M0 exp(-a t) sin(Omega t - phase) is the output of a linear generator
 z' = [[-a, Omega], [-Omega, -a]] z. The augmented state
 
-    Z = [S x, x', z1, z2, 1]        (y = V x, V the undamped modes of (K, M))
+    Z = [S x, x', z1, z2, 1, b]        (y = V x, V the undamped modes of (K, M))
 
 therefore obeys Z' = A_r Z exactly, and Z(t + tau) = expm(A_r tau) Z(t). Modal coordinates,
 scaled by S = diag(max(omega, omega_mesh)), keep the norm of A_r near the largest
-eigenfrequency instead of |M^-1 K| (1e12 here), which keeps expm well conditioned.
+eigenfrequency instead of |M^-1 K| (1e12 here), which keeps expm well conditioned. The flag
+b is 1 on the back flank: its load -k_G u_G c is the last column of A, so contact and back
+flank share one matrix and the gap has the other (A_gap = A_contact + u ell^T, the mesh spring
+taken out); their powers expm(A h / 2^l) come from `transition.py`.
 
-Regime changes (delta = c^T y crossing 0 or -u_G) are located by dyadic bisection of the
-step: a step h is split into halves h / 2^j only where delta changes regime (or a cubic
-Hermite interpolant of delta says it might inside), down to h / 2^MAX_LEVEL (1e-10 s for
-h = 1e-4 s); the event time is the root of the cubic Hermite interpolant of delta inside that
-last interval (its error is of order (omega tau)^4 tau, far below 1e-16 s), and the state is
-carried across the root exactly: the old regime's Taylor series of the action up to the root,
-the new regime's after it.
-Transition matrices are computed once per regime and level and cached.
+Events. Regime changes (delta = c^T y crossing 0 or -u_G) are looked for on the grid of the
+output step h: on each interval, a change of regime at its end or a cubic Hermite interpolant
+of delta (values and rates at both ends) leaving the regime marks it. A marked interval is
+split into halves h / 2^j, and only the marked halves further, down to h / 2^MAX_LEVEL
+(1e-10 s at h = 1e-4 s). Below the base level of the matrices the halves are checked on the
+Taylor polynomial of delta (`leaf.py`); the event time is the root of the cubic Hermite
+interpolant of delta in the last half (its error is of order (omega tau)^4 tau, far below
+1e-16 s), and the state is carried across the root exactly: the old regime up to it, the new
+one after it, as a correction of the old regime's state at the end of the interval.
+
+Propagation. Stretches without events are not stepped by h: the states at window starts
+follow by expm(A M h) (M = 2^p output steps), delta and its rate at the M grid points in
+between by M precomputed rows ell^T expm(A j h) (the checks above, vectorized), and the states
+on the output grid at the end, by products of expm(A h) with the states of every window at
+once (matrix-matrix instead of matrix-vector products).
 """
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sl
 
-from ..drive.gear import CONTACT, GAP
+from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
+from .leaf import LeafSolver
 from .system import PiecewiseLinearSystem
-from .trajectory import MeshEvent, Trajectory
+from .trajectory import Trajectory
+from .transition import Flow, base_level, beta_table, column_norm, taylor_terms
 
 MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s
 HERMITE_SAMPLES = np.linspace(0.0, 1.0, 9)[1:-1]
 HERMITE_SAMPLES_PY = tuple(float(x) for x in HERMITE_SAMPLES)
-
-
-def _taylor_action(A: np.ndarray, tau: float, Z: np.ndarray) -> np.ndarray:
-    """expm(A tau) Z by the Taylor series of the action, for the tiny tau of the finest level."""
-    out, term = Z.copy(), Z
-    for k in range(1, 30):
-        term = (A @ term) * (tau / k)
-        out = out + term
-        if np.abs(term).max() <= 1e-17 * np.abs(out).max():
-            break
-    return out
+HERMITE_BASIS = np.array([[2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2]
+                          for s in HERMITE_SAMPLES])
+WINDOW_SPAN = {"stiff": 1.6e-3, "gap": 4e-4}  # s: the event-free stretch one state product spans
+MAX_WINDOW_LEVEL = 6  # at most 64 output steps per window
+FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 
 
 def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> float:
-    """The root in [0, 1] of the cubic Hermite interpolant of delta - thr (v: rates times tau)."""
+    """The root in [0, 1] of the cubic Hermite interpolant of delta - thr (v: rates times tau).
+
+    d0 - thr and d1 - thr have opposite signs (a regime change over the interval): bisection of the
+    bracket, finished by Newton steps that stay inside it.
+    """
     a = 2 * d0 + v0 - 2 * d1 + v1
     b = -3 * d0 - 2 * v0 + 3 * d1 - v1
-    roots = np.roots([a, b, v0, d0 - thr])
-    real = [x.real for x in roots if abs(x.imag) < 1e-9 and -1e-9 <= x.real <= 1 + 1e-9]
-    if not real:
-        return (thr - d0) / (d1 - d0) if d1 != d0 else 1.0
-    return float(min(max(min(real), 0.0), 1.0))
+    c, e = v0, d0 - thr
+
+    def f(x: float) -> float:
+        return ((a * x + b) * x + c) * x + e
+
+    lo, hi, f_lo = 0.0, 1.0, e
+    if f_lo == 0.0:
+        return 0.0
+    if f_lo * f(1.0) > 0.0:  # no sign change (rounding at a threshold): the secant
+        return min(max((thr - d0) / (d1 - d0), 0.0), 1.0) if d1 != d0 else 1.0
+    for _ in range(8):
+        mid = 0.5 * (lo + hi)
+        if f(mid) * f_lo > 0.0:
+            lo, f_lo = mid, f(mid)
+        else:
+            hi = mid
+    x = 0.5 * (lo + hi)
+    for _ in range(6):
+        fx, dfx = f(x), (3 * a * x + 2 * b) * x + c
+        if fx == 0.0 or dfx == 0.0:
+            break
+        x_new = x - fx / dfx
+        if not lo <= x_new <= hi:
+            break
+        if abs(x_new - x) <= 1e-16:
+            x = x_new
+            break
+        x = x_new
+    return float(x)
 
 
-@dataclass
-class _Regime:
-    A: np.ndarray
-    norm: float
-    levels: dict[int, np.ndarray] = field(default_factory=dict)
-    powers: list[np.ndarray] | None = None  # (A tau_base)^k / k!
-    power_norms: list[float] | None = None
-    base: int = 0
+def _regime_bounds(r: int, u: float) -> tuple[float, float]:
+    return {CONTACT: (0.0, np.inf), GAP: (-u, 0.0)}.get(r, (-np.inf, -u))
+
+
+def outside(r: int, values: np.ndarray, u: float) -> np.ndarray:
+    """True where a value of delta is not in regime r (contact >= 0 > gap >= -u > back flank; NaN: outside)."""
+    if r == CONTACT:
+        return ~(values >= 0.0)
+    if r == GAP:
+        return ~((values >= -u) & (values < 0.0))
+    return ~(values < -u)
+
+
+def marked(r: int, d: np.ndarray, v: np.ndarray, u: float) -> np.ndarray:
+    """Per interval between the points of d: regime change at its end or Hermite interpolant leaving r.
+
+    d: delta at m + 1 points, v: its rate times the interval length there.
+    """
+    B = HERMITE_BASIS
+    H = B[:, :1] * d[:-1] + B[:, 1:2] * v[:-1] + B[:, 2:3] * d[1:] + B[:, 3:] * v[1:]
+    return outside(r, d[1:], u) | outside(r, H, u).any(axis=0)
 
 
 class ExactPropagator:
-    """Propagates a `PiecewiseLinearSystem` exactly at a fixed output step h."""
+    """Propagates a `PiecewiseLinearSystem` exactly; output (and event grid) every h."""
 
     def __init__(self, system: PiecewiseLinearSystem, h: float):
         if not (np.isfinite(h) and h > 0):
             raise ValueError(f"output step h = {h}: expected a positive time step in s")
         self.system, self.h = system, float(h)
+        t_init = _time.perf_counter()
         w2, V = sl.eigh(system.K, system.M)
         self.V = V
         self.omega = np.sqrt(np.clip(w2, 0.0, None))
@@ -84,111 +131,171 @@ class ExactPropagator:
         self.c_m = c_m
         n = system.n
         self.n = n
-        self.N = 2 * n + 3
-        # delta and its rate as functionals of Z
-        self.ell = np.concatenate([c_m / self.scale, np.zeros(n + 3)])
-        self.ell_dot = np.concatenate([np.zeros(n), c_m, np.zeros(3)])
-        self._regimes: dict[int, _Regime] = {}
+        self.N = 2 * n + 4
+        # delta and its rate as functionals of Z; the gap's change of A is u ell^T
+        self.ell = np.concatenate([c_m / self.scale, np.zeros(n + 4)])
+        self.ell_dot = np.concatenate([np.zeros(n), c_m, np.zeros(4)])
+        self.u = np.concatenate([np.zeros(n), system.k_G * c_m, np.zeros(4)])
+        self.e_b = np.zeros(self.N)
+        self.e_b[-1] = 1.0
+        self.A = {"stiff": self._stiff_matrix()}
+        if system.backlash:
+            self.A["gap"] = self.A["stiff"] + np.outer(self.u, self.ell)
+        norm = max(column_norm(A) for A in self.A.values())
+        self.base = base_level(norm, self.h)
+        self.max_level = max(MAX_LEVEL, self.base)
+        K = taylor_terms(norm * self.h / 2.0**self.base)
+        self.leaf = LeafSolver(K, beta_table(K), self._check, _hermite_root, system.u_G, self.base,
+                               self.max_level)
+        self._flows: dict[str, Flow] = {}
+        self.regimes_used: set[int] = set()
+        self.window_level = {r: int(min(MAX_WINDOW_LEVEL, max(0, round(np.log2(WINDOW_SPAN[f] / self.h)))))
+                             for r, f in FLOW_OF.items()}
+        self.timing = dict.fromkeys(("modes", "matrices", "stretches", "events", "fill", "output"), 0.0)
+        self.timing["modes"] = _time.perf_counter() - t_init
 
     # ---- the regime matrices ----
-    def _regime(self, r: int) -> _Regime:
-        if r not in self._regimes:
-            s = self.system
-            K_r, f_r = s.regime_matrices(r)
-            V, S, n = self.V, self.scale, self.n
-            Km = V.T @ K_r @ V
-            A = np.zeros((self.N, self.N))
-            A[:n, n:2 * n] = np.diag(S)
-            A[n:2 * n, :n] = -Km / S[None, :]
-            A[n:2 * n, n:2 * n] = -V.T @ s.B @ V
-            A[n:2 * n, 2 * n] = -s.torque.M0 * (V.T @ s.load_shape)
-            A[n:2 * n, 2 * n + 2] = V.T @ f_r
-            a, Om = s.torque.decay, s.torque.Omega
-            A[2 * n:2 * n + 2, 2 * n:2 * n + 2] = [[-a, Om], [-Om, -a]]
-            self._regimes[r] = _Regime(A, float(np.abs(A).sum(axis=0).max()))
-        return self._regimes[r]
+    def _stiff_matrix(self) -> np.ndarray:
+        """A of contact (b = 0) and back flank (b = 1): the back-flank load in the last column."""
+        s = self.system
+        V, S, n = self.V, self.scale, self.n
+        Km = V.T @ s.K @ V
+        A = np.zeros((self.N, self.N))
+        A[:n, n:2 * n] = np.diag(S)
+        A[n:2 * n, :n] = -Km / S[None, :]
+        A[n:2 * n, n:2 * n] = -V.T @ s.B @ V
+        A[n:2 * n, 2 * n] = -s.torque.M0 * (V.T @ s.load_shape)
+        A[n:2 * n, 2 * n + 2] = V.T @ s.f_const
+        if s.backlash:
+            A[n:2 * n, 2 * n + 3] = V.T @ (-s.k_G * s.u_G * s.c)
+        a, Om = s.torque.decay, s.torque.Omega
+        A[2 * n:2 * n + 2, 2 * n:2 * n + 2] = [[-a, Om], [-Om, -a]]
+        return A
 
-    def _phi(self, reg: _Regime, level: int) -> np.ndarray:
-        """expm(A h / 2^level), cached.
+    def flow(self, r: int) -> Flow:
+        key = FLOW_OF[r]
+        if key not in self._flows:
+            t0 = _time.perf_counter()
+            self._flows[key] = Flow(self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K)
+            self.timing["matrices"] += _time.perf_counter() - t0
+        self.regimes_used.add(r)
+        return self._flows[key]
 
-        At the base level L, the first with |A tau|_1 < 1/2, the Taylor terms (A tau_L)^k / k!
-        are computed once; every finer level is the same series with the scalars 2^-(j-L) k
-        (sums of stored matrices, no products), and coarser levels are squared up from L
-        (scaling and squaring, as in expm).
-        """
-        if level in reg.levels:
-            return reg.levels[level]
-        if reg.powers is None:
-            reg.base = max(0, int(np.ceil(np.log2(max(reg.norm * self.h / 0.5, 1.0)))))
-            while reg.norm * self.h / 2.0**reg.base >= 0.5:
-                reg.base += 1
-            At = reg.A * (self.h / 2.0**reg.base)
-            term = np.eye(At.shape[0])
-            reg.powers = [term]
-            for k in range(1, 40):
-                term = term @ At / k
-                reg.powers.append(term)
-                if np.abs(term).sum(axis=0).max() < 1e-17:
-                    break
-            reg.power_norms = [float(np.abs(P).sum(axis=0).max()) for P in reg.powers]
-        L = reg.base
-        if level >= L:
-            scale = 2.0 ** (L - level)
-            out = np.zeros_like(reg.powers[0])
-            for k, (P, nk) in enumerate(zip(reg.powers, reg.power_norms)):
-                if k and nk * scale**k < 1e-17:
-                    break
-                out += P * scale**k
-            reg.levels[level] = out
-            return out
-        self._phi(reg, L)
-        for i in range(L - 1, level - 1, -1):
-            if i not in reg.levels:
-                reg.levels[i] = reg.levels[i + 1] @ reg.levels[i + 1]
-        return reg.levels[level]
-
-    def _step(self, reg: _Regime, level: int, Z: np.ndarray) -> np.ndarray:
-        return self._phi(reg, level) @ Z
+    @staticmethod
+    def _flag(r: int) -> float:
+        return 1.0 if r == BACK_FLANK else 0.0
 
     # ---- regime logic ----
-    def _maybe_crosses(self, r: int, Z0: np.ndarray, Z1: np.ndarray, tau: float) -> tuple[bool, int]:
-        """(needs splitting, regime at the end)."""
-        if not self.system.backlash:
-            return False, CONTACT
-        d0, d1 = self.ell @ Z0, self.ell @ Z1
+    def _check(self, r: int, d0: float, v0: float, d1: float, v1: float) -> tuple[bool, int]:
         r1 = self.system.regime_of(d1)
         if r1 != r:
             return True, r1
-        v0, v1 = float(self.ell_dot @ Z0) * tau, float(self.ell_dot @ Z1) * tau
-        d0, d1 = float(d0), float(d1)
-        u = self.system.u_G
-        lo, hi = {CONTACT: (0.0, np.inf), GAP: (-u, 0.0)}.get(r, (-np.inf, -u))
-        for th in HERMITE_SAMPLES_PY:  # plain floats: this runs every step
+        lo, hi = _regime_bounds(r, self.system.u_G)
+        for th in HERMITE_SAMPLES_PY:  # plain floats: this runs for every split interval
             dh = (2 * th**3 - 3 * th**2 + 1) * d0 + (th**3 - 2 * th**2 + th) * v0 + \
                 (-2 * th**3 + 3 * th**2) * d1 + (th**3 - th**2) * v1
             if not (lo <= dh < hi if r == GAP else (dh >= lo if r == CONTACT else dh < hi)):
                 return True, r1
         return False, r1
 
-    def _advance(self, Z: np.ndarray, r: int, level: int, t0: float, events: list) -> tuple[np.ndarray, int]:
-        reg = self._regime(r)
-        tau = self.h / 2.0**level
-        Z1 = self._step(reg, level, Z)
-        split, r1 = self._maybe_crosses(r, Z, Z1, tau)
-        if not split:
-            return Z1, r
-        if level >= MAX_LEVEL:
-            if r1 == r:  # a crossing and return inside 1e-10 s: a graze, below resolution
-                return Z1, r
-            thr = 0.0 if GAP in (r, r1) and CONTACT in (r, r1) else -self.system.u_G
-            frac = _hermite_root(self.ell @ Z, (self.ell_dot @ Z) * tau, self.ell @ Z1,
-                                 (self.ell_dot @ Z1) * tau, thr)
-            events.append(MeshEvent(t0 + frac * tau, r, r1))
-            # switch at the root itself: old regime up to it, new regime after it
-            Zr = _taylor_action(reg.A, frac * tau, Z)
-            return _taylor_action(self._regime(r1).A, (1.0 - frac) * tau, Zr), r1
-        Zh, rh = self._advance(Z, r, level + 1, t0, events)
-        return self._advance(Zh, rh, level + 1, t0 + 0.5 * tau, events)
+    def _event_step(self, Z: np.ndarray, r: int, t0: float, events: list) -> tuple[np.ndarray, int]:
+        """State and regime at the end of the marked grid interval [t0, t0 + h] that starts at Z in regime r.
+
+        The interval is split into halves, and the marked halves further, down to the base level L;
+        delta and its rate at all 2^L base points come from one product with the flow's rows, so the
+        halves are checked without states. A marked base interval goes to the leaf solver; after it,
+        the rows of the (new) regime are applied to its end state for the rest of the interval.
+        """
+        L, h = self.base, self.h
+        n_sub, tau = 2**L, h / 2.0**L
+        cur: dict = {}
+
+        def restart(origin: int, Zo: np.ndarray, ro: int) -> None:
+            D = self.flow(ro).rows(L, L, self.ell, self.ell_dot)[:2 * (n_sub - origin)] @ Zo
+            cur.update(origin=origin, Z=Zo, r=ro, d=np.concatenate([[self.ell @ Zo], D[0::2]]).tolist(),
+                       v=np.concatenate([[self.ell_dot @ Zo], D[1::2]]).tolist())
+
+        def node(level: int, a: int) -> None:
+            b = a + 2**(L - level)
+            o, r0, length = cur["origin"], cur["r"], h / 2.0**level
+            split, _ = self._check(r0, cur["d"][a - o], cur["v"][a - o] * length,
+                                   cur["d"][b - o], cur["v"][b - o] * length)
+            if not split:
+                return
+            if level < L:
+                node(level + 1, a)
+                node(level + 1, (a + b) // 2)
+                return
+            F = self.flow(r0)
+            Za = self._jump_sub(F, cur["Z"], a - o)
+            Zb, r1 = self.leaf.solve(self.flow, self._flag, Za, F.matrix(L) @ Za, r0, t0 + a * tau, tau, events)
+            restart(b, Zb, r1)
+
+        restart(0, Z, r)
+        node(0, 0)
+        return self._jump_sub(self.flow(cur["r"]), cur["Z"], n_sub - cur["origin"]), cur["r"]
+
+    def _jump_sub(self, F: Flow, Z: np.ndarray, m: int) -> np.ndarray:
+        """m base intervals on (no event in between), by the binary digits of m."""
+        level = self.base
+        while m:
+            if m & 1:
+                Z = F.matrix(level) @ Z
+            m >>= 1
+            level -= 1
+        return Z
+
+    # ---- event-free stretches ----
+    def _scan(self, r: int, Z: np.ndarray, M: int) -> tuple[int, str, float]:
+        """The first of the next M grid intervals that is marked (1..M; 0 if none), why, and |delta| there.
+
+        delta at the M + 1 points and the Hermite samples of the M intervals are rows of the flow
+        (`Flow.scan_rows`) times Z: one matrix-vector product.
+        """
+        Rd, RH = self.flow(r).scan_rows(self.window_level[r], self.h, self.ell, self.ell_dot)
+        d = Rd[:M + 1] @ Z
+        if self.system.backlash:
+            H = (RH[:7 * M] @ Z).reshape(M, 7).T
+            bad = outside(r, d[1:], self.system.u_G) | outside(r, H, self.system.u_G).any(axis=0)
+        else:
+            bad = ~np.isfinite(d[1:])
+        first = int(np.argmax(bad)) + 1 if bad.any() else 0
+        big = np.abs(d[1:first or None]) > self.divergence_limit
+        if big.any():
+            j = int(np.argmax(big)) + 1
+            return j, "diverged", float(abs(d[j]))
+        if not first:
+            return 0, "", 0.0
+        return first, "event" if np.isfinite(d[first]) else "nonfinite", float(abs(d[first]))
+
+    def _jump(self, r: int, Z: np.ndarray, m: int) -> np.ndarray:
+        """The state m grid steps on (no event in between), by the binary digits of m."""
+        F, level = self.flow(r), 0
+        while m:
+            if m & 1:
+                Z = F.matrix(level) @ Z
+            m >>= 1
+            level -= 1
+        return Z
+
+    def _fill(self, windows: list, nt: int) -> np.ndarray:
+        """All grid states (nt, N): each window's start, then expm(A h) times the last state of every window."""
+        out = np.empty((nt, self.N))
+        groups: dict[str, list] = {}
+        for k0, count, r, Z in windows:
+            out[k0] = Z
+            if count > 1:
+                groups.setdefault(FLOW_OF[r], []).append((count, k0))
+        for key, group in groups.items():
+            group.sort(key=lambda w: -w[0])
+            counts = np.array([w[0] for w in group])
+            starts = np.array([w[1] for w in group])
+            PT = self._flows[key].matrix(0).T
+            for j in range(1, int(counts[0])):
+                m = int(np.searchsorted(-counts, -j, side="left"))  # the windows with count > j
+                rows = starts[:m] + j
+                out[rows] = out[rows - 1] @ PT
+        return out
 
     # ---- public ----
     def initial_state(self, y0: np.ndarray, yd0: np.ndarray) -> np.ndarray:
@@ -196,49 +303,90 @@ class ExactPropagator:
         x0 = self.V.T @ (s.M @ y0)
         xd0 = self.V.T @ (s.M @ yd0)
         ph = s.torque.phase
-        return np.concatenate([self.scale * x0, xd0, [np.sin(-ph), np.cos(-ph), 1.0]])
+        Z = np.concatenate([self.scale * x0, xd0, [np.sin(-ph), np.cos(-ph), 1.0, 0.0]])
+        Z[-1] = self._flag(s.regime_of(float(self.ell @ Z)))
+        return Z
 
     def run(self, t_end: float, y0: np.ndarray | None = None, yd0: np.ndarray | None = None) -> Trajectory:
         """Propagate from t = 0 to t_end; output every h (t_end rounded to a whole step)."""
-        s = self.system
+        s, h = self.system, self.h
         t_wall = _time.perf_counter()
         y0 = s.y0 if y0 is None else y0
         yd0 = np.zeros(s.n) if yd0 is None else yd0
-        n_steps = int(round(t_end / self.h))
+        n_steps = int(round(t_end / h))
+        for r0 in ((CONTACT, GAP) if s.backlash else (CONTACT,)):  # the matrices, timed on their own
+            self.flow(r0)
+        self.regimes_used.clear()
+        t_run = _time.perf_counter()
         Z = self.initial_state(y0, yd0)
         r = s.regime_of(float(self.ell @ Z))
         self.divergence_limit = 1e3 * max(s.u_G, abs(float(self.ell @ Z)), 1e-9)
-        out = np.empty((self.N, n_steps + 1))
-        out[:, 0] = Z
+        limit_text = f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))"
+
+        def diverged(d: float, k: int) -> str:
+            return f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * h:.6g} s exceeds {limit_text}"
+
+        windows: list[tuple[int, int, int, np.ndarray]] = []  # (first grid index, count, regime, state)
         events: list[MeshEvent] = []
-        complete, message, k = True, "", 0
-        for k in range(1, n_steps + 1):
-            Z, r = self._advance(Z, r, 0, (k - 1) * self.h, events)
+        message, k = "", 0
+        while True:
+            p = self.window_level[r]
+            M = min(2**p, n_steps - k)
+            if M == 0:
+                windows.append((k, 1, r, Z))
+                break
+            j, why, d = self._scan(r, Z, M)
+            if not j:
+                if M < 2**p:  # the last stretch, up to t_end
+                    windows.append((k, M + 1, r, Z))
+                    break
+                windows.append((k, M, r, Z))
+                Z, k = self.flow(r).matrix(-p) @ Z, k + M
+                continue
+            if why == "nonfinite":
+                windows.append((k, j, r, Z))
+                message = f"diverged: state not finite at t = {(k + j) * h:.6g} s"
+                break
+            if why == "diverged":
+                windows.append((k, j + 1, r, Z))
+                message = diverged(d, k + j)
+                break
+            windows.append((k, j, r, Z))  # the grid points up to the marked interval
+            t_ev = _time.perf_counter()
+            Z = self._jump(r, Z, j - 1)
+            Z, r = self._event_step(Z, r, (k + j - 1) * h, events)
+            k += j
+            self.timing["events"] += _time.perf_counter() - t_ev
             if not np.all(np.isfinite(Z)):
-                complete, message = False, f"diverged: state not finite at t = {k * self.h:.6g} s"
+                message = f"diverged: state not finite at t = {k * h:.6g} s"
                 break
             d = abs(float(self.ell @ Z))
             if d > self.divergence_limit:
-                complete = False
-                message = (f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * self.h:.6g} s exceeds "
-                           f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))")
-                out[:, k] = Z
-                k += 1
+                windows.append((k, 1, r, Z))
+                message = diverged(d, k)
                 break
-            out[:, k] = Z
-        else:
-            k = n_steps + 1
-        out = out[:, :k]
+        t_fill = _time.perf_counter()
+        self.timing["stretches"] = t_fill - t_run - self.timing["events"]
+        nt = max(k0 + count for k0, count, _, _ in windows)
+        out = self._fill(windows, nt)
+        bad = np.flatnonzero(~np.isfinite(out).all(axis=1))
+        if bad.size:
+            nt = int(bad[0])
+            out = out[:nt]
+            if not message.startswith("diverged: state"):
+                message = f"diverged: state not finite at t = {nt * h:.6g} s"
+        t_out = _time.perf_counter()
+        self.timing["fill"] = t_out - t_fill
         n = self.n
-        x = out[:n] / self.scale[:, None]
-        y = self.V @ x
-        yd = self.V @ out[n:2 * n]
-        t = np.arange(k) * self.h
-        info = {"h": self.h, "steps": k - 1, "regimes_used": sorted(self._regimes),
-                "cached_levels": {int(r): sorted(reg.levels) for r, reg in self._regimes.items()},
-                "wall_time_s": _time.perf_counter() - t_wall}
+        y = self.V @ (out[:, :n] / self.scale).T
+        yd = self.V @ out[:, n:2 * n].T
+        t = np.arange(nt) * h
+        self.timing["output"] = _time.perf_counter() - t_out
+        info = {"h": h, "steps": nt - 1, "regimes_used": sorted(self.regimes_used), "base_level": self.base,
+                "windows": len(windows), "wall_time_s": _time.perf_counter() - t_wall,
+                "time_s": dict(self.timing)}
         return Trajectory(t=t, y=y, yd=yd, events=tuple(events), solver="exact", info=info,
-                          complete=complete, message=message)
+                          complete=not message, message=message)
 
 
 def propagate_exact(system: PiecewiseLinearSystem, t_end: float, h: float = 1e-4,

@@ -1,0 +1,115 @@
+"""Transition matrices of one regime flow: expm(A h / 2^l) at the dyadic levels l of a step h.
+
+The augmented modal state (see `exact.py`) ends with two constants, 1 and the back-flank flag
+b; A's last column is the back-flank load -k_G u_G V^T c, so one matrix serves contact
+(b = 0) and back flank (b = 1), and a second one the gap. A flow holds
+
+- the base level L, the first with |A h / 2^L|_1 <= LEAF_NORM, where expm is evaluated
+  (`scipy.linalg.expm`: Pade approximant with its own scaling), and the levels L-1, ..., 0
+  (the step h) and below (steps 2^p h) by squaring, as in scaling and squaring;
+- the Taylor data of the base interval tau = h / 2^L, for the event search inside it:
+  rows ell^T (A tau)^k / k! (delta = ell^T Z as a polynomial of the fraction s of tau) and
+  columns (A tau)^k v / k! for v = u tau (the mesh spring, A_gap - A_contact = u ell^T) and
+  v = e_b (the back-flank load), which carry the state across a regime change.
+"""
+from __future__ import annotations
+
+from math import lgamma
+
+import numpy as np
+import scipy.linalg as sl
+
+LEAF_NORM = 4.0  # |A tau|_1 of the base level: its Taylor series lose at most a digit to cancellation
+TAYLOR_TOL = 1e-18  # the Taylor data end where (|A tau|_1)^k / k! falls below this
+
+
+def column_norm(A: np.ndarray) -> float:
+    return float(np.abs(A).sum(axis=0).max())
+
+
+def base_level(norm: float, h: float) -> int:
+    """The first dyadic level L >= 0 with norm h / 2^L <= LEAF_NORM."""
+    level = max(0, int(np.ceil(np.log2(max(norm * h / LEAF_NORM, 1.0)))))
+    while norm * h / 2.0**level > LEAF_NORM:
+        level += 1
+    return level
+
+
+def taylor_terms(norm_tau: float) -> int:
+    """The number of Taylor terms k = 0..K-1 after which x^k / k! < TAYLOR_TOL for x = norm_tau."""
+    k, term = 0, 1.0
+    while term >= TAYLOR_TOL or k <= norm_tau:
+        k += 1
+        term *= norm_tau / k
+    return k + 1
+
+
+class Flow:
+    """expm(A h / 2^l), cached per level, and the Taylor data of the base level."""
+
+    def __init__(self, A: np.ndarray, h: float, level: int, ell: np.ndarray, u: np.ndarray, e_b: np.ndarray,
+                 terms: int):
+        self.A, self.h, self.base = A, float(h), int(level)
+        self.tau = self.h / 2.0**self.base
+        self.levels: dict[int, np.ndarray] = {self.base: sl.expm(A * self.tau)}
+        for lev in range(self.base - 1, -1, -1):
+            self.levels[lev] = self.levels[lev + 1] @ self.levels[lev + 1]
+        K = terms
+        rows, cols = [ell], [np.column_stack([u * self.tau, e_b])]
+        for k in range(1, K):
+            rows.append((rows[-1] @ A) * (self.tau / k))
+            cols.append((A @ cols[-1]) * (self.tau / k))
+        self.T = np.array(rows)  # (K, N): delta(s) = sum_k (T_k . Z) s^k on the base interval
+        self.U = np.array([c[:, 0] for c in cols])  # (K, N): (A tau)^k u tau / k!
+        self.B = np.array([c[:, 1] for c in cols])  # (K, N): (A tau)^k e_b / k!
+        self.ell_U, self.ell_B = self.U @ ell, self.B @ ell
+        self._rows: dict[int, np.ndarray] = {}
+
+    @property
+    def terms(self) -> int:
+        return self.T.shape[0]
+
+    def matrix(self, level: int) -> np.ndarray:
+        """expm(A h / 2^level) for level <= base (level < 0: steps 2^-level h)."""
+        if level not in self.levels:
+            if level > self.base:
+                raise ValueError(f"level {level}: below the base level {self.base} there are no matrices")
+            finer = self.matrix(level + 1)
+            self.levels[level] = finer @ finer
+        return self.levels[level]
+
+    def rows(self, level: int, q: int, ell: np.ndarray, ell_dot: np.ndarray) -> np.ndarray:
+        """(2^(q+1), N): ell^T Phi^j and ell_dot^T Phi^j interleaved, j = 1..2^q, Phi = expm(A h / 2^level).
+
+        By doubling: the rows of j + 2^i are those of j times Phi^(2^i), the matrix of level - i.
+        """
+        if (level, q) not in self._rows:
+            R0 = np.vstack([ell, ell_dot])
+            R = R0
+            for i in range(q):
+                R = np.vstack([R, R @ self.matrix(level - i)])
+            self._rows[(level, q)] = np.vstack([R[2:], R0 @ self.matrix(level - q)])
+        return self._rows[(level, q)]
+
+
+    def scan_rows(self, q: int, h: float, ell: np.ndarray, ell_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows for the check of the 2^q grid intervals after a state: delta at the 2^q + 1 points
+        (2^q + 1, N), and the Hermite samples of delta (values and rates h ell_dot) inside each interval
+        (7 * 2^q, N), interval by interval."""
+        if ("scan", q) not in self._rows:
+            from .exact import HERMITE_BASIS
+
+            R = np.vstack([np.vstack([ell, ell_dot]), self.rows(0, q, ell, ell_dot)])
+            d, v = R[0::2], R[1::2] * h
+            B = HERMITE_BASIS
+            H = (B[None, :, 0, None] * d[:-1, None, :] + B[None, :, 1, None] * v[:-1, None, :]
+                 + B[None, :, 2, None] * d[1:, None, :] + B[None, :, 3, None] * v[1:, None, :])
+            self._rows[("scan", q)] = (np.ascontiguousarray(d), H.reshape(-1, R.shape[1]))
+        return self._rows[("scan", q)]
+
+
+def beta_table(K: int) -> np.ndarray:
+    """B[k, j] = k! j! / (k + j + 1)! (the Beta function B(k + 1, j + 1)) for k, j < K."""
+    k = np.arange(K)
+    lg = np.array([lgamma(x + 1.0) for x in range(2 * K + 1)])
+    return np.exp(lg[k][:, None] + lg[k][None, :] - lg[k[:, None] + k[None, :] + 1])
