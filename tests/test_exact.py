@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from exudyn_drive.drive.excitation import ShortCircuitTorque
-from exudyn_drive.drive.gear import BACK_FLANK, CONTACT, GAP
+from exudyn_drive.drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
 from exudyn_drive.reference.exact import propagate_exact
 from exudyn_drive.reference.run import build_system
 from exudyn_drive.reference.system import PiecewiseLinearSystem
@@ -129,3 +129,161 @@ def test_energy_balance_of_a_run(model, mesh):
     residual = (E - E[0]) - (W - D)
     scale = max(np.abs(W).max(), np.abs(D).max())
     assert np.abs(residual).max() < 1e-6 * scale
+
+
+# ---- the fast paths against independent routes ----
+
+def three_dof(u=1e-4, M0=150.0, stiff_mode=False):
+    """Three masses in a grounded chain (non-proportional damping), the mesh between masses 2 and 3,
+    a torque on mass 1: hand-made data with contact losses and back-flank contacts in 0.2 s.
+    stiff_mode adds a fourth mass of 0.01 kg on mass 1 with k = 1e8 N/m (1e5 rad/s): a large |A|, so
+    base levels above 0, while the events stay slow."""
+    M = np.diag([2.0, 1.0, 3.0])
+    K = np.array([[9e4, -4e4, 0.0], [-4e4, 7e4, -3e4], [0.0, -3e4, 5e4]])
+    f = np.array([0.0, 40.0, -40.0])
+    c, shape = np.array([0.0, 1.0, -1.0]), np.array([1.0, 0.0, 0.0])
+    B = 1e-4 * K + np.array([[3.0, 0, 0], [0, 0, 0], [0, 0, 1.0]])
+    if stiff_mode:
+        M, K, B = (np.pad(X, (0, 1)) for X in (M, K, B))
+        M[3, 3], k4 = 0.01, 1e8
+        K[np.ix_([0, 3], [0, 3])] += k4 * np.array([[1.0, -1.0], [-1.0, 1.0]])
+        B[np.ix_([0, 3], [0, 3])] += 1e-6 * k4 * np.array([[1.0, -1.0], [-1.0, 1.0]])
+        f, c, shape = (np.append(x, 0.0) for x in (f, c, shape))
+    tq = ShortCircuitTorque(M_steady=0.0, M0=M0, Omega=2 * np.pi * 40, decay=10.0, phase=0.0)
+    y0 = np.linalg.solve(K, f)  # static, in contact (c y0 > 0)
+    return PiecewiseLinearSystem(M=M, B=B, K=K, c=c, k_G=3e4, b_G=0.0, u_G=u, f_const=f,
+                                 load_shape=shape, torque=tq, backlash=True, y0=y0)
+
+
+def brute_force(s, t_end, h, sub=64):
+    """Independent route: physical first-order form X = [y, y', z, 1], scipy expm on steps of h / sub,
+    each sign change of delta - threshold refined by brentq on c^T expm(A_r tau) X, and every output
+    sample by expm from the state at the last event."""
+    from scipy.linalg import expm
+    from scipy.optimize import brentq
+
+    n, Minv = s.n, np.linalg.inv(s.M)
+    a, Om, ph = s.torque.decay, s.torque.Omega, s.torque.phase
+
+    def A_of(r):
+        K_r, f_r = s.regime_matrices(r)
+        A = np.zeros((2 * n + 3, 2 * n + 3))
+        A[:n, n:2 * n] = np.eye(n)
+        A[n:2 * n, :n] = -Minv @ K_r
+        A[n:2 * n, n:2 * n] = -Minv @ s.B
+        A[n:2 * n, 2 * n] = -s.torque.M0 * Minv @ s.load_shape
+        A[n:2 * n, 2 * n + 2] = Minv @ f_r
+        A[2 * n:2 * n + 2, 2 * n:2 * n + 2] = [[-a, Om], [-Om, -a]]
+        return A
+
+    As = {r: A_of(r) for r in (CONTACT, GAP, BACK_FLANK)}
+    steps = {r: expm(A * (h / sub)) for r, A in As.items()}
+    leave = {CONTACT: [(0.0, GAP)], GAP: [(0.0, CONTACT), (-s.u_G, BACK_FLANK)], BACK_FLANK: [(-s.u_G, GAP)]}
+    X = np.concatenate([s.y0, np.zeros(n), [np.sin(-ph), np.cos(-ph), 1.0]])
+    r, t, t_seg, X_seg, events = s.regime_of(float(s.c @ s.y0)), 0.0, 0.0, X.copy(), []
+    grid = np.arange(int(round(t_end / h)) + 1) * h
+    out, k = np.empty((2 * n, grid.size)), 0
+
+    def sample_until(t_last):
+        nonlocal k
+        while k < grid.size and grid[k] <= t_last + 1e-15:
+            out[:, k] = (expm(As[r] * (grid[k] - t_seg)) @ X_seg)[:2 * n]
+            k += 1
+
+    for i in range(int(round(t_end / h)) * sub):
+        t1 = (i + 1) * h / sub
+        X1 = steps[r] @ X if t == i * h / sub else expm(As[r] * (t1 - t)) @ X
+        hits = []
+        for thr, r1 in leave[r]:
+            g0, g1 = s.c @ X[:n] - thr, s.c @ X1[:n] - thr
+            if g0 * g1 < 0:
+                tau = brentq(lambda x: s.c @ (expm(As[r] * x) @ X)[:n] - thr, 0.0, t1 - t, xtol=1e-18, rtol=1e-15)
+                hits.append((tau, r1))
+        if hits:
+            tau, r1 = min(hits)
+            sample_until(t + tau)
+            t_seg = t + tau
+            X_seg = expm(As[r] * tau) @ X
+            events.append(MeshEvent(t_seg, r, r1))
+            r = r1
+            X1 = expm(As[r] * (t1 - t_seg)) @ X_seg  # the rest of the step in the new regime
+        sample_until(t1)
+        X, t = X1, t1
+    return grid, out[:n], out[n:], events
+
+
+@pytest.mark.parametrize("stiff_mode", [False, True])
+def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mode):
+    """Event times to 1e-13 s and states to 1e-11 of their peaks against `brute_force` (scipy expm and
+    brentq, no dyadic levels, no windows, no polynomials), with every kind of regime change, several
+    per output step; the stiff mode puts the base level above 0 (descent by rows, then the leaf)."""
+    from exudyn_drive.reference.exact import ExactPropagator
+
+    s = three_dof(stiff_mode=stiff_mode)
+    assert (ExactPropagator(s, 1e-3).base > 3) == stiff_mode
+    tr = propagate_exact(s, 0.2, 1e-3)
+    t, y, yd, events = brute_force(s, 0.2, 1e-3)
+    kinds = {(e.before, e.after) for e in events}
+    assert {(0, 1), (1, 2), (2, 1), (1, 0)} <= kinds and len(events) >= 20
+    assert [(e.before, e.after) for e in tr.events] == [(e.before, e.after) for e in events]
+    assert max(abs(a.time - b.time) for a, b in zip(tr.events, events)) < 1e-13
+    # measured: 8e-14 (no stiff mode) and 2e-12 (stiff mode: expm of the badly scaled physical-coordinate A)
+    np.testing.assert_allclose(tr.y, y, atol=1e-11 * np.abs(y).max())
+    np.testing.assert_allclose(tr.yd, yd, atol=1e-11 * np.abs(yd).max())
+
+
+@pytest.mark.parametrize("h", [1e-3, 2.5e-4, 1e-4])
+def test_three_dof_event_times_do_not_depend_on_the_output_step(h):
+    """The event grid, the base level and the windows all change with h; the events must not."""
+    s = three_dof(stiff_mode=True)
+    ref = propagate_exact(s, 0.2, 1e-3)
+    tr = propagate_exact(s, 0.2, h)
+    assert [(e.before, e.after) for e in tr.events] == [(e.before, e.after) for e in ref.events]
+    assert max(abs(a.time - b.time) for a, b in zip(tr.events, ref.events)) < 1e-12
+    every = int(round(1e-3 / h))
+    np.testing.assert_allclose(tr.y[:, ::every], ref.y, atol=1e-10 * np.abs(ref.y).max())
+
+
+def test_transition_levels_equal_expm_of_the_step(model):
+    """Squared-up levels against scipy's expm of A h / 2^l itself (its own scaling), full drive."""
+    from scipy.linalg import expm
+
+    from exudyn_drive.reference.exact import ExactPropagator
+
+    p = ExactPropagator(build_system(model, "backlash"), 1e-4)
+    for r in (CONTACT, GAP):
+        F = p.flow(r)
+        for level in (-2, 0, F.base // 2, F.base):
+            E = expm(F.A * (1e-4 / 2.0**level))
+            assert np.abs(F.matrix(level) - E).max() < 1e-12 * max(1.0, np.abs(E).max())
+
+
+def test_switch_inside_a_base_interval_equals_two_matrix_exponentials():
+    """The leaf's correction (state and new delta polynomial after a regime change at s_e inside the
+    base interval) against expm(A_new (1 - s_e) tau) expm(A_old s_e tau) Z, for every kind of change."""
+    from scipy.linalg import expm
+
+    from exudyn_drive.reference.exact import ExactPropagator
+    from exudyn_drive.reference.leaf import Piece
+
+    s = three_dof()
+    p = ExactPropagator(s, 1e-3)
+    rng = np.random.default_rng(3)
+    Z0 = p.initial_state(s.y0, np.zeros(3))
+    for r0, r1 in [(CONTACT, GAP), (GAP, CONTACT), (GAP, BACK_FLANK), (BACK_FLANK, GAP)]:
+        Z = Z0.copy()
+        Z[:2 * s.n] *= 1 + 0.3 * rng.standard_normal(2 * s.n)
+        Z[-1] = p._flag(r0)
+        F0, F1, tau, s_e = p.flow(r0), p.flow(r1), p.h / 2.0**p.base, 0.37
+        leaf = p.leaf
+        leaf.piece, leaf.corr, leaf.flows, leaf.b_of = Piece(F0.T @ Z, 0.0, r0), np.zeros_like(Z), p.flow, p._flag
+        leaf._switch(s_e, r1)
+        Ze = expm(F0.A * (s_e * tau)) @ Z
+        Ze[-1] = p._flag(r1)
+        expect = expm(F1.A * ((1 - s_e) * tau)) @ Ze
+        got = F0.matrix(p.base) @ Z + leaf.corr
+        assert np.abs(got - expect).max() < 1e-13 * np.abs(expect).max()
+        for x in (0.0, 0.2, 0.63):
+            d_expect = p.ell @ expm(F1.A * (x * tau)) @ Ze
+            d_got = leaf.piece.delta(np.array([s_e + x]))[0][0]
+            assert abs(d_got - d_expect) < 1e-13 * np.abs(p.ell @ Ze) + 1e-25
