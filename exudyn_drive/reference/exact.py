@@ -49,6 +49,7 @@ HERMITE_BASIS = np.array([[2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s*
                           for s in HERMITE_SAMPLES])
 WINDOW_SPAN = {"stiff": 1.6e-3, "gap": 4e-4}  # s: the event-free stretch one state product spans
 MAX_WINDOW_LEVEL = 6  # at most 64 output steps per window
+CHUNK = 7  # levels checked at once inside a marked interval (2^7 intervals)
 FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 
 
@@ -109,9 +110,10 @@ def marked(r: int, d: np.ndarray, v: np.ndarray, u: float) -> np.ndarray:
 
     d: delta at m + 1 points, v: its rate times the interval length there.
     """
-    B = HERMITE_BASIS
-    H = B[:, :1] * d[:-1] + B[:, 1:2] * v[:-1] + B[:, 2:3] * d[1:] + B[:, 3:] * v[1:]
-    return outside(r, d[1:], u) | outside(r, H, u).any(axis=0)
+    values = np.empty((8, d.size - 1))
+    values[0] = d[1:]
+    np.matmul(HERMITE_BASIS, np.stack((d[:-1], v[:-1], d[1:], v[1:])), out=values[1:])
+    return outside(r, values, u).any(axis=0)
 
 
 class ExactPropagator:
@@ -199,45 +201,41 @@ class ExactPropagator:
         return False, r1
 
     def _event_step(self, Z: np.ndarray, r: int, t0: float, events: list) -> tuple[np.ndarray, int]:
-        """State and regime at the end of the marked grid interval [t0, t0 + h] that starts at Z in regime r.
+        """State and regime at the end of the marked grid interval [t0, t0 + h] that starts at Z in regime r."""
+        return self._block(0, Z, r, t0, events)
 
-        The interval is split into halves, and the marked halves further, down to the base level L;
-        delta and its rate at all 2^L base points come from one product with the flow's rows, so the
-        halves are checked without states. A marked base interval goes to the leaf solver; after it,
-        the rows of the (new) regime are applied to its end state for the rest of the interval.
+    def _block(self, level: int, Z: np.ndarray, r: int, t0: float, events: list) -> tuple[np.ndarray, int]:
+        """The marked interval [t0, t0 + h / 2^level] from Z in regime r: state and regime at its end.
+
+        Its 2^q intervals of level + q (q <= CHUNK, down to the base level) are checked at once: delta
+        and its rate at their ends are the flow's rows times the state (no states in between), and the
+        marked ones, in time order, are refined by the next block, or at the base level by the leaf
+        solver. After a marked interval the rows of the (new) regime are applied to its end state.
         """
-        L, h = self.base, self.h
-        n_sub, tau = 2**L, h / 2.0**L
-        cur: dict = {}
+        rest = self.base - level
+        if rest == 0:
+            return self.leaf.solve(self.flow, self._flag, Z, self.flow(r).matrix(level) @ Z, r, t0,
+                                   self.h / 2.0**level, events)
+        q = -(-rest // -(-rest // CHUNK))  # the remaining levels in near-equal blocks of at most CHUNK
+        lev, n = level + q, 2**q
+        length = self.h / 2.0**lev
+        i = 0
+        while True:
+            F = self.flow(r)
+            D = F.rows(lev, q, self.ell, self.ell_dot)[:2 * (n - i)] @ Z
+            d = np.concatenate([[self.ell @ Z], D[0::2]])
+            v = np.concatenate([[self.ell_dot @ Z], D[1::2]]) * length
+            hit = np.flatnonzero(marked(r, d, v, self.system.u_G))
+            if not hit.size:
+                return self._jump(F, Z, n - i, lev), r
+            j = int(hit[0])
+            Z, r = self._block(lev, self._jump(F, Z, j, lev), r, t0 + (i + j) * length, events)
+            i += j + 1
+            if i == n:
+                return Z, r
 
-        def restart(origin: int, Zo: np.ndarray, ro: int) -> None:
-            D = self.flow(ro).rows(L, L, self.ell, self.ell_dot)[:2 * (n_sub - origin)] @ Zo
-            cur.update(origin=origin, Z=Zo, r=ro, d=np.concatenate([[self.ell @ Zo], D[0::2]]).tolist(),
-                       v=np.concatenate([[self.ell_dot @ Zo], D[1::2]]).tolist())
-
-        def node(level: int, a: int) -> None:
-            b = a + 2**(L - level)
-            o, r0, length = cur["origin"], cur["r"], h / 2.0**level
-            split, _ = self._check(r0, cur["d"][a - o], cur["v"][a - o] * length,
-                                   cur["d"][b - o], cur["v"][b - o] * length)
-            if not split:
-                return
-            if level < L:
-                node(level + 1, a)
-                node(level + 1, (a + b) // 2)
-                return
-            F = self.flow(r0)
-            Za = self._jump_sub(F, cur["Z"], a - o)
-            Zb, r1 = self.leaf.solve(self.flow, self._flag, Za, F.matrix(L) @ Za, r0, t0 + a * tau, tau, events)
-            restart(b, Zb, r1)
-
-        restart(0, Z, r)
-        node(0, 0)
-        return self._jump_sub(self.flow(cur["r"]), cur["Z"], n_sub - cur["origin"]), cur["r"]
-
-    def _jump_sub(self, F: Flow, Z: np.ndarray, m: int) -> np.ndarray:
-        """m base intervals on (no event in between), by the binary digits of m."""
-        level = self.base
+    def _jump(self, F: Flow, Z: np.ndarray, m: int, level: int = 0) -> np.ndarray:
+        """The state m intervals of level ``level`` on (no event in between), by the binary digits of m."""
         while m:
             if m & 1:
                 Z = F.matrix(level) @ Z
@@ -268,33 +266,48 @@ class ExactPropagator:
             return 0, "", 0.0
         return first, "event" if np.isfinite(d[first]) else "nonfinite", float(abs(d[first]))
 
-    def _jump(self, r: int, Z: np.ndarray, m: int) -> np.ndarray:
-        """The state m grid steps on (no event in between), by the binary digits of m."""
-        F, level = self.flow(r), 0
-        while m:
-            if m & 1:
-                Z = F.matrix(level) @ Z
-            m >>= 1
-            level -= 1
-        return Z
+    def _to_physical(self, Z: np.ndarray) -> np.ndarray:
+        """Rows of modal states Z (k, N) -> [y, y', z, 1, b] (y = V x, x = Z[:n] / S)."""
+        n = self.n
+        out = np.empty_like(Z)
+        out[:, :n] = (Z[:, :n] / self.scale) @ self.V.T
+        out[:, n:2 * n] = Z[:, n:2 * n] @ self.V.T
+        out[:, 2 * n:] = Z[:, 2 * n:]
+        return out
+
+    def _physical_step(self, key: str) -> np.ndarray:
+        """expm(A h) of a flow in the coordinates [y, y', z, 1, b]: T Phi T^-1, T^-1 from V^T M V = I."""
+        P, n, V = self._flows[key].matrix(0), self.n, self.V
+        VtM = V.T @ self.system.M
+        Q = np.empty_like(P)
+        Q[:n] = (V / self.scale) @ P[:n]
+        Q[n:2 * n] = V @ P[n:2 * n]
+        Q[2 * n:] = P[2 * n:]
+        out = np.empty_like(P)
+        out[:, :n] = Q[:, :n] @ (self.scale[:, None] * VtM)
+        out[:, n:2 * n] = Q[:, n:2 * n] @ VtM
+        out[:, 2 * n:] = Q[:, 2 * n:]
+        return out
 
     def _fill(self, windows: list, nt: int) -> np.ndarray:
-        """All grid states (nt, N): each window's start, then expm(A h) times the last state of every window."""
-        out = np.empty((nt, self.N))
+        """All grid states (N, nt) in the coordinates [y, y', z, 1, b]: each window's start from its modal
+        state, then expm(A h) (in these coordinates) times the last state of every window at once."""
+        out = np.empty((self.N, nt))
+        starts_all = np.array([w[0] for w in windows])
+        out[:, starts_all] = self._to_physical(np.array([w[3] for w in windows])).T
         groups: dict[str, list] = {}
-        for k0, count, r, Z in windows:
-            out[k0] = Z
+        for k0, count, r, _ in windows:
             if count > 1:
                 groups.setdefault(FLOW_OF[r], []).append((count, k0))
         for key, group in groups.items():
             group.sort(key=lambda w: -w[0])
             counts = np.array([w[0] for w in group])
             starts = np.array([w[1] for w in group])
-            PT = self._flows[key].matrix(0).T
+            P = self._physical_step(key)
             for j in range(1, int(counts[0])):
                 m = int(np.searchsorted(-counts, -j, side="left"))  # the windows with count > j
-                rows = starts[:m] + j
-                out[rows] = out[rows - 1] @ PT
+                cols = starts[:m] + j
+                out[:, cols] = P @ out[:, cols - 1]
         return out
 
     # ---- public ----
@@ -353,7 +366,7 @@ class ExactPropagator:
                 break
             windows.append((k, j, r, Z))  # the grid points up to the marked interval
             t_ev = _time.perf_counter()
-            Z = self._jump(r, Z, j - 1)
+            Z = self._jump(self.flow(r), Z, j - 1)
             Z, r = self._event_step(Z, r, (k + j - 1) * h, events)
             k += j
             self.timing["events"] += _time.perf_counter() - t_ev
@@ -369,17 +382,16 @@ class ExactPropagator:
         self.timing["stretches"] = t_fill - t_run - self.timing["events"]
         nt = max(k0 + count for k0, count, _, _ in windows)
         out = self._fill(windows, nt)
-        bad = np.flatnonzero(~np.isfinite(out).all(axis=1))
+        bad = np.flatnonzero(~np.isfinite(out).all(axis=0))
         if bad.size:
             nt = int(bad[0])
-            out = out[:nt]
+            out = out[:, :nt]
             if not message.startswith("diverged: state"):
                 message = f"diverged: state not finite at t = {nt * h:.6g} s"
         t_out = _time.perf_counter()
         self.timing["fill"] = t_out - t_fill
         n = self.n
-        y = self.V @ (out[:, :n] / self.scale).T
-        yd = self.V @ out[:, n:2 * n].T
+        y, yd = out[:n], out[n:2 * n]
         t = np.arange(nt) * h
         self.timing["output"] = _time.perf_counter() - t_out
         info = {"h": h, "steps": nt - 1, "regimes_used": sorted(self.regimes_used), "base_level": self.base,

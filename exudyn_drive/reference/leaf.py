@@ -35,7 +35,10 @@ class Piece:
 
     def delta(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """delta and its rate per unit s at the points s."""
-        X = (s - self.origin)[:, None] ** np.arange(self.c.size)
+        x = s - self.origin
+        X = np.empty((x.size, self.c.size))
+        X[:, 0] = 1.0
+        np.cumprod(np.broadcast_to(x[:, None], (x.size, self.c.size - 1)), axis=1, out=X[:, 1:])
         return X @ self.c, X[:, :-1] @ self.dc
 
 

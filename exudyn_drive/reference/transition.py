@@ -19,7 +19,7 @@ from math import lgamma
 import numpy as np
 import scipy.linalg as sl
 
-LEAF_NORM = 4.0  # |A tau|_1 of the base level: its Taylor series lose at most a digit to cancellation
+LEAF_NORM = 8.0  # |A tau|_1 of the base level: its Taylor series lose about two digits to cancellation
 TAYLOR_TOL = 1e-18  # the Taylor data end where (|A tau|_1)^k / k! falls below this
 
 
