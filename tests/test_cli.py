@@ -43,5 +43,6 @@ def test_bench_json_has_the_cases_of_the_issue(tmp_path):
     write_json(fake, tmp_path / "b.json")
     data = json.loads((tmp_path / "b.json").read_text())
     for key in ("exact_full_10khz", "exact_full_100khz", "exact_m80", "implicit_full", "exudyn_full", "exudyn_m80",
-                "sweep_400"):
-        assert set(data[key]) == {"median_s", "ratio_to_exact"}
+                "sweep_400", "exact_m120", "exudyn_full_accurate", "scipy_Radau_1e-8", "scipy_BDF_1e-6",
+                "scipy_LSODA_1e-6", "scipy_RK45_1e-6"):
+        assert set(data[key]) == {"median_s", "ratio_to_exact", "error"}
