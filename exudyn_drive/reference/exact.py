@@ -110,9 +110,12 @@ def marked(r: int, d: np.ndarray, v: np.ndarray, u: float) -> np.ndarray:
 
     d: delta at m + 1 points, v: its rate times the interval length there.
     """
-    values = np.empty((8, d.size - 1))
+    m = d.size - 1
+    ends = np.empty((4, m))
+    ends[0], ends[1], ends[2], ends[3] = d[:-1], v[:-1], d[1:], v[1:]
+    values = np.empty((8, m))
     values[0] = d[1:]
-    np.matmul(HERMITE_BASIS, np.stack((d[:-1], v[:-1], d[1:], v[1:])), out=values[1:])
+    np.matmul(HERMITE_BASIS, ends, out=values[1:])
     return outside(r, values, u).any(axis=0)
 
 
@@ -290,11 +293,11 @@ class ExactPropagator:
         return out
 
     def _fill(self, windows: list, nt: int) -> np.ndarray:
-        """All grid states (N, nt) in the coordinates [y, y', z, 1, b]: each window's start from its modal
+        """All grid states (nt, N) in the coordinates [y, y', z, 1, b]: each window's start from its modal
         state, then expm(A h) (in these coordinates) times the last state of every window at once."""
-        out = np.empty((self.N, nt))
+        out = np.empty((nt, self.N))
         starts_all = np.array([w[0] for w in windows])
-        out[:, starts_all] = self._to_physical(np.array([w[3] for w in windows])).T
+        out[starts_all] = self._to_physical(np.array([w[3] for w in windows]))
         groups: dict[str, list] = {}
         for k0, count, r, _ in windows:
             if count > 1:
@@ -303,11 +306,11 @@ class ExactPropagator:
             group.sort(key=lambda w: -w[0])
             counts = np.array([w[0] for w in group])
             starts = np.array([w[1] for w in group])
-            P = self._physical_step(key)
+            PT = self._physical_step(key).T
             for j in range(1, int(counts[0])):
                 m = int(np.searchsorted(-counts, -j, side="left"))  # the windows with count > j
-                cols = starts[:m] + j
-                out[:, cols] = P @ out[:, cols - 1]
+                rows = starts[:m] + j
+                out[rows] = out[rows - 1] @ PT
         return out
 
     # ---- public ----
@@ -382,16 +385,16 @@ class ExactPropagator:
         self.timing["stretches"] = t_fill - t_run - self.timing["events"]
         nt = max(k0 + count for k0, count, _, _ in windows)
         out = self._fill(windows, nt)
-        bad = np.flatnonzero(~np.isfinite(out).all(axis=0))
+        bad = np.flatnonzero(~np.isfinite(out).all(axis=1))
         if bad.size:
             nt = int(bad[0])
-            out = out[:, :nt]
+            out = out[:nt]
             if not message.startswith("diverged: state"):
                 message = f"diverged: state not finite at t = {nt * h:.6g} s"
         t_out = _time.perf_counter()
         self.timing["fill"] = t_out - t_fill
         n = self.n
-        y, yd = out[:n], out[n:2 * n]
+        y, yd = out[:, :n].T, out[:, n:2 * n].T  # views (n, nt) of the grid states
         t = np.arange(nt) * h
         self.timing["output"] = _time.perf_counter() - t_out
         info = {"h": h, "steps": nt - 1, "regimes_used": sorted(self.regimes_used), "base_level": self.base,

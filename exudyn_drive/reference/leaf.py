@@ -35,10 +35,7 @@ class Piece:
 
     def delta(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """delta and its rate per unit s at the points s."""
-        x = s - self.origin
-        X = np.empty((x.size, self.c.size))
-        X[:, 0] = 1.0
-        np.cumprod(np.broadcast_to(x[:, None], (x.size, self.c.size - 1)), axis=1, out=X[:, 1:])
+        X = np.vander(s - self.origin, self.c.size, increasing=True)
         return X @ self.c, X[:, :-1] @ self.dc
 
 
