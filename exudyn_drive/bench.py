@@ -8,7 +8,8 @@ condensed model for the condensed runs) and the error of its result against the 
 the largest difference of the gear mesh force on the common 10 kHz grid over the peak of the exact
 force, and the largest difference of the mesh-event times (None when the sequences of regime changes
 differ). Every case runs with one BLAS thread (threadpoolctl, when installed), as the sweep workers
-do; ``exact_full_10khz_blas_default`` repeats the exact run with the BLAS library's default.
+do and as the exact propagator does by itself (`reference.exact.BLAS_THREADS`);
+``exact_full_10khz_blas_default`` repeats the exact run with the BLAS library's default.
 The scipy peers (`reference.scipy_peers`) run once each and not in ``quick`` mode.
 """
 from __future__ import annotations
@@ -187,9 +188,15 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
                 results[name] = fn()
                 table[name] = {"median_s": time.perf_counter() - t0, "runs": 1}
                 say(name)
+    from .reference import exact
+
     name, fn = "exact_full_10khz_blas_default", cases(model, t_end)["exact_full_10khz"]
-    fn()
-    table[name] = {"median_s": _median_time(fn, repeats)}
+    own, exact.BLAS_THREADS = exact.BLAS_THREADS, None  # the propagator's own limit off too
+    try:
+        fn()
+        table[name] = {"median_s": _median_time(fn, repeats)}
+    finally:
+        exact.BLAS_THREADS = own
     say(name)
     with limit:
         for name, fn in sweep_cases(quick).items():

@@ -31,6 +31,7 @@ once (matrix-matrix instead of matrix-vector products).
 """
 from __future__ import annotations
 
+import contextlib
 import time as _time
 
 import numpy as np
@@ -51,6 +52,25 @@ WINDOW_SPAN = {"stiff": 1.6e-3, "gap": 4e-4}  # s: the event-free stretch one st
 MAX_WINDOW_LEVEL = 6  # at most 64 output steps per window
 CHUNK = 7  # levels checked at once inside a marked interval (2^7 intervals)
 FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
+# BLAS threads during a run (threadpoolctl, when installed); None: the library's default. The run is
+# made of matrix-vector and small matrix products (N = 2n + 4), for which a second thread costs more
+# than it brings: measured on 2 shared cores, the default (2 threads) made the full 10 kHz run 3 to 7
+# times slower.
+BLAS_THREADS: int | None = 1
+_controller = None
+
+
+def _blas_limit():
+    global _controller
+    if BLAS_THREADS is None:
+        return contextlib.nullcontext()
+    if _controller is None:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:
+            return contextlib.nullcontext()
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=BLAS_THREADS, user_api="blas")
 
 
 def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> float:
@@ -127,7 +147,8 @@ class ExactPropagator:
             raise ValueError(f"output step h = {h}: expected a positive time step in s")
         self.system, self.h = system, float(h)
         t_init = _time.perf_counter()
-        w2, V = sl.eigh(system.K, system.M)
+        with _blas_limit():
+            w2, V = sl.eigh(system.K, system.M)
         self.V = V
         self.omega = np.sqrt(np.clip(w2, 0.0, None))
         c_m = V.T @ system.c
@@ -325,6 +346,10 @@ class ExactPropagator:
 
     def run(self, t_end: float, y0: np.ndarray | None = None, yd0: np.ndarray | None = None) -> Trajectory:
         """Propagate from t = 0 to t_end; output every h (t_end rounded to a whole step)."""
+        with _blas_limit():
+            return self._run(t_end, y0, yd0)
+
+    def _run(self, t_end: float, y0: np.ndarray | None, yd0: np.ndarray | None) -> Trajectory:
         s, h = self.system, self.h
         t_wall = _time.perf_counter()
         y0 = s.y0 if y0 is None else y0
