@@ -86,9 +86,10 @@ def run_error(model: DriveModel, run: Sampled, exact: Sampled, grid_step: float 
         return mesh.force(mesh.c_G @ s.q[:, idx], mesh.c_G @ s.qd[:, idx], backlash=s.backlash)
 
     F_ex = force(exact, ib)
+    compared = run.backlash and exact.backlash and run.events is not None and exact.events is not None
     out = {"gear_force_rel": float(np.abs(force(run, ia) - F_ex).max() / np.abs(F_ex).max()),
-           "event_time_s": None, "t_reached_s": float(run.t[-1])}
-    if run.backlash and exact.backlash and run.events is not None and exact.events is not None:
+           "event_time_s": None, "events_compared": compared, "t_reached_s": float(run.t[-1])}
+    if compared:
         ev_ex = [e for e in exact.events if e.time <= run.t[-1]]
         if [(e.before, e.after) for e in run.events] == [(e.before, e.after) for e in ev_ex]:
             out["event_time_s"] = float(max((abs(x.time - y.time) for x, y in zip(run.events, ev_ex)), default=0.0))
@@ -219,7 +220,10 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
 def _error_text(err: dict | None) -> str:
     if not err:
         return ""
-    ev = "events differ" if err["event_time_s"] is None else f"events {err['event_time_s']:.1e} s"
+    if not err.get("events_compared", True):
+        ev = "no mesh events"
+    else:
+        ev = "event sequence differs" if err["event_time_s"] is None else f"events {err['event_time_s']:.1e} s"
     return f"F {err['gear_force_rel']:.1e}, {ev}"
 
 
