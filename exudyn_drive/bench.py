@@ -247,7 +247,8 @@ def format_table(result: dict) -> str:
 def write_json(result: dict, path: Path) -> None:
     from .files import write_atomic
 
-    flat = {k: {"median_s": v["median_s"], "ratio_to_exact": v["ratio_to_exact"], "error": v.get("error")}
+    flat = {k: {"median_s": v["median_s"], "ratio_to_exact": v["ratio_to_exact"], "error": v.get("error"),
+                **({"extrapolated": True} if v.get("extrapolated") else {})}
             for k, v in result["cases"].items()}
     flat["sweep_400"] = flat.get("sweep_400_2_workers", {"median_s": None, "ratio_to_exact": None, "error": None})
     write_atomic(Path(path), json.dumps({**flat, "_meta": {k: v for k, v in result.items() if k != "cases"}},

@@ -54,7 +54,7 @@ CHUNK = 7  # levels checked at once inside a marked interval (2^7 intervals)
 FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 # BLAS threads during a run (threadpoolctl, when installed); None: the library's default. The run is
 # made of matrix-vector and small matrix products (N = 2n + 4), for which a second thread costs more
-# than it brings: measured on 2 shared cores, the default (2 threads) made the full 10 kHz run 3 to 7
+# than it brings: measured on 2 shared cores, the default (2 threads) made the full 10 kHz run 3 to 8
 # times slower.
 BLAS_THREADS: int | None = 1
 _controller = None
