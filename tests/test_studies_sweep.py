@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from exudyn_drive.files import TMP_PREFIX
 from exudyn_drive.studies.sweep import (Case, SweepConfig, case_id, case_spec, grid, read_csv, run_sweep,
                                         sweep_throughput, write_case)
 
@@ -116,17 +117,21 @@ def test_killed_process_resumes_without_loss(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     cases_dir = tmp_path / "cases"
+
+    def written():  # finished case files, not the temporary file of a write in progress
+        return [p for p in cases_dir.glob("*.json") if not p.name.startswith(TMP_PREFIX)]
+
     deadline = time.time() + 60
     try:
         while time.time() < deadline and proc.poll() is None:
-            if cases_dir.is_dir() and len(list(cases_dir.glob("*.json"))) >= 2:
+            if cases_dir.is_dir() and len(written()) >= 2:
                 break
             time.sleep(0.01)
         assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.stderr.read().decode()[-500:]}"
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=30)
-    finished = {p.stem: p.stat().st_mtime_ns for p in cases_dir.glob("*.json")}
+    finished = {p.stem: p.stat().st_mtime_ns for p in written()}
     assert 2 <= len(finished) < 8
     cases = grid([float(v) for v in speeds], [float(s) for s in s0])
     rep = run_sweep(cases, SweepConfig(kind="load", modes=80, t_end=0.2), tmp_path, progress=False, log=None)
