@@ -48,14 +48,16 @@ def test_bench_json_holds_the_medians_and_ratios_of_a_real_run(tmp_path, monkeyp
     result = bench.run_bench(quick=True, progress=None)
     bench.write_json(result, tmp_path / "b.json")
     data = json.loads((tmp_path / "b.json").read_text())
-    assert set(data) == {*keep, "sweep_400", "_meta"}
+    # the exact run again with the BLAS library's own thread count (the propagator limits it to one)
+    assert set(data) == {*keep, "exact_full_10khz_blas_default", "sweep_400", "_meta"}
+    assert all(set(data[k]) == {"median_s", "ratio_to_exact", "error"} for k in keep)
     for k in keep:
         assert data[k]["median_s"] == result["cases"][k]["median_s"] > 0
     # each time is divided by the exact-propagator case of bench.REFERENCE measured in the same run
     assert data["exact_full_10khz"]["ratio_to_exact"] == 1.0 and data["exact_m80"]["ratio_to_exact"] == 1.0
     assert data["assembly"]["ratio_to_exact"] == pytest.approx(
         data["assembly"]["median_s"] / data["exact_full_10khz"]["median_s"], rel=1e-12)
-    assert data["sweep_400"] == {"median_s": None, "ratio_to_exact": None}  # no sweep in this run
+    assert data["sweep_400"]["median_s"] is None  # no sweep in this run
     assert data["_meta"]["quick"] is True and data["_meta"]["repeats"] == 1 and data["_meta"]["t_end_s"] == 0.05
     assert data["_meta"]["peak_memory_MiB"] > 0
     table = bench.format_table(result)
