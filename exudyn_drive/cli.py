@@ -15,6 +15,7 @@ import signal
 import sys
 from pathlib import Path
 
+from .cli_campbell import add_command as add_campbell_command
 from .cli_workbench import add_commands as add_workbench_commands
 from .cli_workbench import add_run_options, install_files, place_in_scratch
 from .cli_workbench import run_options as workbench_options
@@ -252,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_commands(sub)  # sweep, load-map, stability-map
     add_workbench_commands(sub, _model)  # view, animate
+    add_campbell_command(sub)  # campbell
     sp = sub.add_parser("params", help="list the parameter set with units, labels and sources")
     sp.add_argument("--params", type=Path, metavar="FILE",
                     help="parameter file (TOML) overriding the default data; only the keys it names")

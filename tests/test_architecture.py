@@ -17,6 +17,7 @@ LAYERS = {
     "crosscheck": 5, "api": 5, "paper": 5, "figures": 5, "series": 5, "bench": 5, "studies": 5,
     "workbench": 5,
     "cli": 6, "cli_workbench": 6, "__init__": 6,
+    "cli_campbell": 6,
 }
 
 
