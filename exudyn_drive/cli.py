@@ -1,7 +1,7 @@
 """exudyn-drive: simulate, cross-validate and study the short circuit of the locomotive wheelset drive.
 
 ``exudyn-drive [--debug] run | validate | modes | condensation | bench | sweep | load-map |
-stability-map | params``.
+stability-map | campbell | params``.
 Bad input (an option, a parameter file, an output folder: a `DriveInputError`) prints one line
 per problem and exits with status 2; ``exudyn-drive --debug ...`` shows the traceback instead.
 Any other exception is a bug and keeps its traceback. The options shared by the commands are
