@@ -23,6 +23,7 @@ resonance counts as critically damped and needs no separation margin).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from collections import Counter
 from dataclasses import dataclass, replace
@@ -45,6 +46,9 @@ DEFAULT_F_MAX_HZ = 500.0   # branches: the oscillatory modes below this at the f
 DEFAULT_ZETA_MAX = 0.2     # lightly damped: zeta < 0.2, amplification factor 1 / (2 zeta) > 2.5 (API 684)
 WHIRL_SHARE = 0.5          # a whirl of a shaft: its bending holds >= half of the modal kinetic energy
 SPARE = 6                  # candidates beyond the branches at each speed (fe.campbell's spare)
+# BLAS threads while the diagram is computed (threadpoolctl, when installed); None: the library's default.
+# One eigenvalue problem of the 374 states took 1.7 s with 2 threads on 2 shared cores, 0.2-0.35 s with one.
+BLAS_THREADS: int | None = 1
 
 SHAFTS = {"rotor": dofs.ROTOR_SHAFT_NODES, "hollow_shaft": dofs.HOLLOW_NODES, "wheelset": dofs.WHEELSET_NODES}
 LINE_NAMES = {"rotor_1x": "rotor 1x", "wheelset_1x": "wheelset 1x", "fault_torque": "fault torque",
@@ -192,6 +196,16 @@ class _Seen:
         return self.shapes[:, int(np.argmin(np.abs(self.eigenvalues - eigenvalue)))]
 
 
+def _blas_limit():
+    if BLAS_THREADS is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(BLAS_THREADS, user_api="blas")
+
+
 # ---- the diagram ----
 def drive_campbell(params: DriveParameters, speeds_kmh: Sequence[float], f_max_hz: float = DEFAULT_F_MAX_HZ,
                    zeta_max: float = DEFAULT_ZETA_MAX, refine: bool = True, lines: Sequence[str] | None = None,
@@ -201,8 +215,15 @@ def drive_campbell(params: DriveParameters, speeds_kmh: Sequence[float], f_max_h
     Branches: the oscillatory modes (damping ratio below `analysis.modes.OVERDAMPED_ZETA`) whose damped
     frequency is below ``f_max_hz`` at the first speed; refine: crossings by root finding (else linear
     interpolation on the grid); lines: the excitation lines to draw and cross (names of
-    `excitation_lines`, default all); progress: called with the number of eigenvalue problems solved so far.
+    `excitation_lines`, default all); progress: called with the number of speeds solved so far. BLAS runs
+    on `BLAS_THREADS` threads meanwhile.
     """
+    with _blas_limit():
+        return _diagram(params, speeds_kmh, f_max_hz, zeta_max, refine, lines, progress)
+
+
+def _diagram(params: DriveParameters, speeds_kmh: Sequence[float], f_max_hz: float, zeta_max: float, refine: bool,
+             lines: Sequence[str] | None, progress: Callable[[int], None] | None) -> DriveCampbell:
     ad = params.adhesion
     v_kmh = np.asarray(speeds_kmh, dtype=float)
     if v_kmh.ndim != 1 or v_kmh.size < 2 or not np.all(np.isfinite(v_kmh)) or np.any(np.diff(v_kmh) <= 0):
