@@ -1,22 +1,29 @@
 """The result of one run, whatever the engine: signals, summary, CSV, JSON and figures.
 
-Files are written through `files` (temporary name, then renamed into place).
+`RunResult.write` writes a run's files as one transaction (`files.transaction`): sensors.csv,
+summary.json, figures/*.png and any extra files of the run are staged privately and moved into
+place together with manifest.json last; a failure leaves the folder's previous result.
 """
 from __future__ import annotations
 
-import io
 import json
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
 
 from .analysis.signals import Signal, derived_signals, mesh_events
 from .drive.gear import BACK_FLANK, CONTACT, MeshEvent
 from .drive.model import DriveModel
-from .files import deferred_interrupts, prepare_output_dir, write_atomic
+from .files import atomic_path, output_transaction
 
+# what a run folder written before manifests existed may hold (removed on --overwrite)
+RUN_FIGURE_STEMS = ("fig09_gear_mesh_force", "fig10_silent_block_B_force", "fig11_ring_17_packet_torsion",
+                    "fig12_bearing_B2_radial_force", "motor_torque", "mesh_deformation", "creepage")
+LEGACY_RUN_FILES = ("sensors.csv", "summary.json") + tuple(f"figures/{s}.png" for s in RUN_FIGURE_STEMS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +46,13 @@ class RunResult:
     info: dict = field(default_factory=dict)
     drive: object | None = None  # Exudyn engine: the ExudynDrive (SC, mbs, items) after the run
     exudyn_signals: dict | None = None  # Exudyn engine: the paper's quantities from Exudyn's own sensors
+
+    def __post_init__(self):
+        # a run is complete only if it computed something: at least one output interval
+        if self.complete and np.size(self.t) < 2:
+            object.__setattr__(self, "complete", False)
+            object.__setattr__(self, "message", f"nothing computed: {np.size(self.t)} output sample (t_end shorter "
+                                                "than the output interval?)")
 
     @cached_property
     def signals(self) -> list[Signal]:
@@ -104,22 +118,38 @@ class RunResult:
         return pd.DataFrame({"time [s]": self.t, **{s.header: s.values for s in self.signals}})
 
     # ---- writing ----
-    def write(self, out_dir: str | Path, overwrite: bool = False, figures: bool = True) -> list[Path]:
-        """Write sensors.csv, summary.json and figures/*.png into out_dir; returns the paths."""
-        out = prepare_output_dir(out_dir, overwrite)
+    def write(self, out_dir: str | Path, overwrite: bool = False, figures: bool = True,
+              extra_files: Iterable[tuple[str | Path, str]] = ()) -> list[Path]:
+        """Write sensors.csv, summary.json, figures/*.png (and ``extra_files``) into out_dir, together.
+
+        ``extra_files``: (source path, relative name) of files the run produced elsewhere (e.g.
+        Exudyn's sensor files); they are moved into the result. The files land together with
+        manifest.json (their sizes and SHA-256) or not at all; the files of the folder's previous
+        result that this one does not have are removed; other files in the folder are kept.
+        Returns the paths of the files written (the manifest not included).
+        """
         summary = json.dumps(self.summary(), indent=2)
-        with deferred_interrupts():  # sensors.csv and summary.json land together or not at all
-            written = [self.write_csv(out / "sensors.csv"), write_atomic(out / "summary.json", summary)]
-        if figures:
-            written += self.plot(out / "figures")
-        return written
+        with output_transaction(out_dir, overwrite, replaces=LEGACY_RUN_FILES) as tx:
+            self.write_csv(tx.path("sensors.csv"))
+            tx.write_text("summary.json", summary)
+            if figures:
+                self.plot(tx.folder("figures"))
+            for source, rel in extra_files:
+                tx.add_file(source, rel)
+            tx.meta = {"what": "exudyn-drive run", "engine": self.engine, "complete": self.complete,
+                       "samples": int(self.t.size)}
+        return tx.committed
 
     def write_csv(self, path: Path) -> Path:
+        """sensors.csv: time and every signal, headers 'name [unit]' (streamed to disk, renamed into place)."""
         header = ",".join(["time [s]"] + [s.header for s in self.signals])
         data = np.column_stack([self.t] + [s.values for s in self.signals])
-        buf = io.StringIO()
-        np.savetxt(buf, data, delimiter=",", header=header, comments="", fmt="%.10g")
-        return write_atomic(path, buf.getvalue())
+        with atomic_path(Path(path)) as tmp:
+            with open(tmp, "w") as f:
+                np.savetxt(f, data, delimiter=",", header=header, comments="", fmt="%.10g")
+                f.flush()
+                os.fsync(f.fileno())
+        return Path(path)
 
     def plot(self, fig_dir: Path, compare: "RunResult | None" = None) -> list[Path]:
         """The Fig. 9-12 quantities (and the motor torque, creepage, mesh deformation) as PNG."""

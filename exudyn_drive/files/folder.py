@@ -1,0 +1,47 @@
+"""Accepting an output folder: create it, or take an existing one with overwrite; clean dead runs' leftovers."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from .atomic import OutputError, reason
+from .manifest import restore_previous
+from .names import clean_dead_leftovers, is_own_name, own_prefix
+
+
+def check_folder_name(out_dir: str | Path) -> Path:
+    """``out_dir`` as a Path; an empty name is refused (it would silently mean the current folder)."""
+    if isinstance(out_dir, str) and not out_dir.strip():
+        raise OutputError("output folder '': expected a folder name ('.' for the current folder)")
+    return Path(out_dir)
+
+
+def user_entries(folder: Path) -> list[str]:
+    """The names in ``folder`` that are not the package's own lock or temporaries."""
+    return [e.name for e in os.scandir(folder) if not is_own_name(e.name)]
+
+
+def prepare_output_dir(out_dir: str | Path, overwrite: bool) -> Path:
+    """Create out_dir, or accept an existing one with ``overwrite``; fail with a clear message.
+
+    Leftovers of dead runs of this machine (`names.clean_dead_leftovers`) are removed; a previous
+    result that a killed run had moved aside is put back first (`manifest.restore_previous`).
+    Nothing else in the folder is touched here.
+    """
+    out = check_folder_name(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output folder {str(out)!r}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        clean_dead_leftovers(out, restore=restore_previous)
+        if not overwrite and user_entries(out):
+            raise OutputError(f"output folder {str(out)!r}: exists and is not empty; pass --overwrite to replace "
+                              "its files")
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=own_prefix("tmp"), suffix="-write-test", delete=True)
+        probe.close()
+    except OutputError:
+        raise
+    except OSError as e:
+        raise OutputError(f"output folder {str(out)!r}: not writable ({reason(e)})") from None
+    return out
