@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from exudyn_drive.drive.couplings import Coupling
 from exudyn_drive.parameters import ParameterError, load_parameters
+from exudyn_drive.parameters.checks import PLAUSIBLE_FACTOR
 
 POSITIVE_KEYS = [("gear", "k_G", "N/m"), ("rotor", "packet_k_torsion", "N m/rad"), ("stator", "m_S", "kg"),
                  ("track", "k_R", "N/m"), ("wheelset", "wheel_mass", "kg"), ("rotor_bearings", "B2_k_eta", "N/m")]
@@ -24,7 +25,10 @@ def test_loader_accepts_a_valid_value_and_names_the_key_of_an_invalid_one(key, v
     except ParameterError as e:
         assert all(f"'{section}.{name}'" in line for line in e.lines), e.lines
         ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
-        assert not ok, (value, e.lines)
+        default = getattr(getattr(load_parameters(), section), name)
+        plausible = ok and default / PLAUSIBLE_FACTOR <= value <= default * PLAUSIBLE_FACTOR
+        assert not plausible, (value, e.lines)
+        assert ok or "implausible" not in e.lines[0]
         return
     assert getattr(getattr(p, section), name) == pytest.approx(float(value))
     assert value > 0

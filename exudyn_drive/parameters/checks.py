@@ -1,6 +1,7 @@
 """Consistency checks across parameters: the layout of the gear pair and the shafts."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -61,4 +62,43 @@ def check_consistency(p: DriveParameters) -> list[str]:
     if op.s0 > ad.creepage_max:
         err.append(f"key 'operating_point.s0' = {op.s0:g}: outside the adhesion characteristic, expected at most "
                    f"adhesion.creepage_max = {ad.creepage_max:g}")
+    return err
+
+
+PLAUSIBLE_FACTOR = 1e6  # (messages: "1e+06") a positive parameter more than this factor from the default data's is refused
+_MAGNITUDE_CHECKS = ("positive", "nonnegative", "list_positive", "list_nonnegative", "vec3_positive")
+
+
+def check_plausibility(p: DriveParameters, reference: DriveParameters) -> list[str]:
+    """One line per positive parameter more than `PLAUSIBLE_FACTOR` away from ``reference`` (the default data).
+
+    Values that pass the checks of their own (positive, finite) but are 1e6 times the default
+    data's, or smaller than its millionth, make the model meaningless (a mass ratio of 1e300)
+    and overflow the engines; they are refused by key. Zero (where allowed) is not checked.
+    """
+    err: list[str] = []
+
+    def walk(obj, ref, prefix: str) -> None:
+        for f in dataclasses.fields(obj):
+            value, base = getattr(obj, f.name), getattr(ref, f.name)
+            name = f"{prefix}{f.name}"
+            if dataclasses.is_dataclass(value):
+                walk(value, base, f"{name}.")
+                continue
+            if f.metadata.get("check") not in _MAGNITUDE_CHECKS:
+                continue
+            values = value if isinstance(value, tuple) else (value,)
+            bases = [abs(b) for b in (base if isinstance(base, tuple) else (base,)) if b]
+            if not bases:
+                continue
+            lo, hi = min(bases) / PLAUSIBLE_FACTOR, max(bases) * PLAUSIBLE_FACTOR
+            bad = next((v for v in values if v and not lo <= abs(v) <= hi), None)
+            if bad is not None:
+                unit = f.metadata.get("unit", "")
+                ref_text = f"{bases[0]:g}" if len(bases) == 1 else f"{min(bases):g} to {max(bases):g}"
+                err.append(f"key {name!r} = {bad:g} {unit}: implausible, more than {PLAUSIBLE_FACTOR:.0e} times "
+                           f"{'above' if abs(bad) > hi else 'below'} the default data's {ref_text} {unit}; expected "
+                           f"{lo:g} to {hi:g} {unit}")
+
+    walk(p, reference, "")
     return err

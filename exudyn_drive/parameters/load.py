@@ -11,7 +11,12 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import errno
+import functools
 import math
+import os
+import stat
+import sys
 import tomllib
 import typing
 from importlib import resources
@@ -39,14 +44,48 @@ def data_file(name: str) -> Path:
     return Path(str(resources.files("exudyn_drive.parameters") / "data" / name))
 
 
+MAX_FILE_BYTES = 1 << 20  # a parameter file is a few kB; anything this large is not one
+
+
 def _read_toml(path: Path) -> dict:
+    """The parsed TOML file; every way a file can be unreadable or not TOML is one `ParameterError` line."""
+    name = f"parameter file {str(path)!r}"
     try:
+        st = os.stat(path)  # follows symlinks: a loop raises ELOOP here
+        if stat.S_ISDIR(st.st_mode):
+            raise ParameterError([f"{name}: is a folder, expected a TOML file"])
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError([f"{name}: not a regular file (a device or pipe?), expected a TOML file"])
+        if st.st_size > MAX_FILE_BYTES:
+            raise ParameterError([f"{name}: {st.st_size} bytes, expected a TOML file below {MAX_FILE_BYTES} bytes"])
         with open(path, "rb") as f:
-            return tomllib.load(f)
+            data = f.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
-        raise ParameterError([f"parameter file {str(path)!r}: not found"]) from None
+        raise ParameterError([f"{name}: not found"]) from None
+    except OSError as e:
+        what = "a symbolic link loop" if e.errno == errno.ELOOP else (e.strerror or type(e).__name__)
+        raise ParameterError([f"{name}: cannot be read ({what})"]) from None
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ParameterError([f"{name}: UTF-16 text, expected UTF-8 (save the file as UTF-8)"])
+    try:
+        text = data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as e:
+        raise ParameterError([f"{name}: not UTF-8 text (byte {e.start}: a binary file?), expected a TOML file"]) from None
+    if "\x00" in text:
+        raise ParameterError([f"{name}: contains NUL characters (a binary file?), expected a TOML file"])
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ParameterError([f"parameter file {str(path)!r}: not valid TOML ({e})"]) from None
+        raise ParameterError([f"{name}: not valid TOML ({e})"]) from None
+    except RecursionError:
+        raise ParameterError([f"{name}: not valid TOML (nested too deeply)"]) from None
+    except ValueError as e:  # e.g. an integer of more than 4300 digits
+        raise ParameterError([f"{name}: not valid TOML ({str(e).splitlines()[0][:120]})"]) from None
+
+
+def read_parameter_file(path: str | Path) -> dict:
+    """A parameter file as the nested dict of its TOML (checked to be readable TOML, not yet its keys)."""
+    return _read_toml(Path(path))
 
 
 def _is_entry(node: Any) -> bool:
@@ -69,7 +108,12 @@ def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
                 unknown = set(new) - {"value", "unit", "label", "source"}
                 if unknown or "value" not in new:
                     errors.append(f"key {name!r}: expected a number or a table with 'value' and "
-                                  f"optional 'unit', 'label', 'source' (got keys {sorted(new)})")
+                                  f"optional 'unit', 'label', 'source' (got keys {sorted(map(str, new))})")
+                    continue
+                not_text = [k for k in ("unit", "label", "source") if k in new and not isinstance(new[k], str)]
+                if not_text:
+                    errors.append(f"key {name!r}: {not_text[0]} = {_fmt(new[not_text[0]])}, expected a string "
+                                  f"(e.g. unit = {old['unit']!r})")
                     continue
                 entry = {**old, **new}
                 if "unit" not in new:
@@ -89,22 +133,34 @@ def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
 
 
 def _finite_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    """A finite int or float that converts to a float (a 400-digit integer does not)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return False
+    if isinstance(x, int):
+        return abs(x) <= sys.float_info.max
+    return math.isfinite(x)
 
 
 def _fmt(value: Any) -> str:
-    """A value as the user would write it: floats in %g form."""
+    """A value as the user would write it, in one line of bounded length: floats in %g form."""
     if isinstance(value, float):
         return f"{value:g}"
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**15:
+        return f"{'-' if value < 0 else ''}(an integer of about {int(abs(value).bit_length() * 0.30103) + 1} digits)"
     if isinstance(value, list):
-        return "[" + ", ".join(_fmt(v) for v in value) + "]"
-    return repr(value)
+        text = "[" + ", ".join(_fmt(v) for v in value[:8]) + (", ..." if len(value) > 8 else "") + "]"
+    else:
+        text = repr(value)
+    return text if len(text) <= 120 else text[:117] + "..."
 
 
 def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
     """Check one entry against its field metadata; return the SI value or None."""
     value, unit = entry["value"], entry.get("unit", "")
     check, si_unit = meta["check"], meta["unit"]
+    if not isinstance(unit, str):
+        errors.append(f"key {name!r}: unit = {_fmt(unit)}, expected a string such as {si_unit!r}")
+        return None
     if check == "string":
         if not isinstance(value, str):
             errors.append(f"key {name!r} = {_fmt(value)}: expected a string")
@@ -128,7 +184,7 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
     try:
         factor = to_si(1.0, unit, si_unit)
     except ValueError as e:
-        errors.append(f"key {name!r} = {_fmt(value)} {unit}: {e}")
+        errors.append(f"key {name!r} = {_fmt(value)} {_fmt(unit) if len(unit) > 20 else unit}: {e}")
         return None
     if check.startswith("list") or check.startswith("vec3"):
         n = 3 if check.startswith("vec3") else meta.get("length")
@@ -200,7 +256,7 @@ def load_parameters(path: str | Path | None = None, overrides: dict | None = Non
     ``overrides`` has the same nested form as a file, e.g. ``{"gear": {"k_G": 2e9}}``.
     Raises `ParameterError` listing every problem, one line each.
     """
-    from .checks import check_consistency  # local import: checks needs the schema only
+    from .checks import check_consistency, check_plausibility  # local import: checks needs the schema only
 
     errors: list[str] = []
     raw = _read_toml(data_file(DEFAULT_FILE))
@@ -212,6 +268,17 @@ def load_parameters(path: str | Path | None = None, overrides: dict | None = Non
     if errors:
         raise ParameterError(errors)
     errors = check_consistency(params)
+    if path is not None or overrides:
+        errors += check_plausibility(params, _default_parameters())
+    if errors:
+        raise ParameterError(errors)
+    return params
+
+
+@functools.lru_cache(maxsize=1)
+def _default_parameters() -> DriveParameters:
+    errors: list[str] = []
+    params = _build(DriveParameters, _read_toml(data_file(DEFAULT_FILE)), "", errors)
     if errors:
         raise ParameterError(errors)
     return params
