@@ -18,6 +18,22 @@ from ..drive.gear import mesh_correction_potential
 from ..drive.model import DriveModel
 
 
+def energy_series(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, backlash: bool,
+                  law: AdhesionLaw | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(E, input power, dissipated power) at the samples, as defined in the module docstring."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        E = 0.5 * np.einsum("it,ij,jt->t", qd, model.M, qd) + 0.5 * np.einsum("it,ij,jt->t", q, model.K, q)
+        if backlash:
+            E = E + mesh_correction_potential(model.mesh.c_G @ q, model.mesh.k_G, model.mesh.u_G)
+        power = model.torque(t) * (model.torque_shape @ qd)
+        for ct in model.contacts:
+            s = dofs.node_start(ct.node)
+            f = ct.applied_forces(qd[s:s + 6], law)
+            power = power + np.einsum("it,it->t", f, qd[s:s + 6])
+        dissipated = np.einsum("it,ij,jt->t", qd, model.B - model.B_ad, qd)
+    return E, power, dissipated
+
+
 def energy_balance(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, backlash: bool,
                    law: AdhesionLaw | None = None) -> dict:
     """Relative residual of the energy balance and its terms at the end of the run.
@@ -28,16 +44,9 @@ def energy_balance(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarr
     """
     if t.size < 3:
         return {"energy_balance_residual": None}
-    E = 0.5 * np.einsum("it,ij,jt->t", qd, model.M, qd) + 0.5 * np.einsum("it,ij,jt->t", q, model.K, q)
-    if backlash:
-        E = E + mesh_correction_potential(model.mesh.c_G @ q, model.mesh.k_G, model.mesh.u_G)
-    power = model.torque(t) * (model.torque_shape @ qd)
-    for ct in model.contacts:
-        s = dofs.node_start(ct.node)
-        f = ct.applied_forces(qd[s:s + 6], law)
-        power = power + np.einsum("it,it->t", f, qd[s:s + 6])
+    E, power, dissipated = energy_series(model, t, q, qd, backlash, law)
     W = cumulative_simpson(power, x=t, initial=0.0)
-    D = cumulative_simpson(np.einsum("it,ij,jt->t", qd, model.B - model.B_ad, qd), x=t, initial=0.0)
+    D = cumulative_simpson(dissipated, x=t, initial=0.0)
     scale = max(np.abs(W).max(), np.abs(D).max(), np.ptp(E), 1e-300)
     res = (E - E[0]) - (W - D)
     return {"energy_balance_residual": float(np.abs(res).max() / scale),

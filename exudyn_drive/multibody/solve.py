@@ -34,6 +34,7 @@ from ..drive.gear import CONTACT
 from ..drive.model import DriveModel
 from ..errors import DriveInputError
 from ..results import RunResult
+from .divergence import energy_growth_stop
 from .events import EventTracker
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals
 from .settings import solver_settings
@@ -160,6 +161,10 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
         k = int(np.argmin(finite))
         t, q, qd = t[:k], q[:, :k], qd[:, :k]
         ok, message = False, message or f"state not finite at t = {t[-1] if k else 0.0:.6g} s"
+    stop = energy_growth_stop(model, t, q, qd, mesh == "backlash", model.law if creep == "nonlinear" else None)
+    if stop is not None:  # energy grew beyond the work of the forces: keep the samples up to that one
+        t, q, qd = t[:stop[0] + 1], q[:, :stop[0] + 1], qd[:, :stop[0] + 1]
+        ok, message = False, message or stop[1]
     if ok and t.size and t[-1] < t_end - 0.5 * output_step:
         ok, message = False, f"Exudyn stopped at t = {t[-1]:.6g} s before t_end = {t_end} s"
     exudyn_signals = {k: v[: t.size] for k, v in paper_sensor_signals(drive, paper_sensors).items()}

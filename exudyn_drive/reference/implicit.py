@@ -18,13 +18,15 @@ import scipy.linalg
 import scipy.sparse
 from scipy.linalg.lapack import dgetrs
 
-from ..drive.gear import CONTACT, GAP, mesh_correction, mesh_regime
+from ..analysis.divergence import EnergyMonitor, growth_message
+from ..drive.gear import CONTACT, GAP, mesh_correction, mesh_correction_potential, mesh_regime
 from ..drive.ops import SCALAR
 from ..errors import DriveInputError
 from .system import PiecewiseLinearSystem
 from .trajectory import MeshEvent, Trajectory
 
 METHODS = ("newmark", "hht")
+ENERGY_CHUNK = 64  # output samples between two checks of the energy criterion
 
 # Above this fill the matrices are kept dense for the per-step products (measured: CSR products of
 # the 187-DOF drive matrices, ~3 % non-zero, take ~3 us against ~7 us dense).
@@ -46,6 +48,26 @@ def _torque_samples(torque, t: np.ndarray) -> np.ndarray:
         return np.array(np.broadcast_to(values, t.shape), dtype=float)
     except (TypeError, ValueError):
         return np.array([float(torque(tk)) for tk in t])
+
+
+def _start_only(y: np.ndarray, v: np.ndarray, method: str, h: float, message: str) -> Trajectory:
+    """A run stopped before its first step: the start state and the reason."""
+    return Trajectory(t=np.zeros(1), y=y[:, None].copy(), yd=v[:, None].copy(), events=(), solver=f"implicit-{method}",
+                      info={"steps": 0, "newton_iterations": 0, "factorizations": 0, "h": h}, complete=False,
+                      message=message)
+
+
+def _energy_growth(monitor: EnergyMonitor, T: np.ndarray, energy: np.ndarray, lo: int, hi: int) -> tuple[int, str] | None:
+    """(first sample, reason) if the samples lo:hi break the energy criterion (`analysis.divergence`).
+
+    ``energy``: rows E, P_in, P_d per output sample (`PiecewiseLinearSystem.energy_terms`), computed
+    with the step's matrix-vector products as the samples are stored (a matrix product over a chunk
+    would wake the BLAS threads, which then compete with the steps: measured 60 % slower at 187 DOF).
+    """
+    j = monitor.update(T[lo:hi], energy[0, lo:hi], energy[1, lo:hi], energy[2, lo:hi])
+    if j is None:
+        return None
+    return j, growth_message(float(T[j]), float(energy[0, j]), monitor.E0)
 
 
 def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0: np.ndarray | None = None,
@@ -116,8 +138,11 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     `Trajectory` with t (nt,), y and yd (n, nt), the mesh events, ``solver`` "implicit-newmark" or
     "implicit-hht" and info = {"steps", "newton_iterations", "factorizations", "h"}
     (``factorizations`` counts factorizations of the effective matrix: 1 per run). If the state
-    becomes non-finite or the Newton iteration fails, the run stops and returns the states so far
-    with ``complete=False`` and a ``message`` naming the time and the cause.
+    becomes non-finite, the Newton iteration fails, the energy grows beyond the work of the forces
+    (`analysis.divergence`, checked every `ENERGY_CHUNK` output samples, Newmark only: HHT's start
+    overshoots the energy of unresolved modes by design, then dissipates it) or the effective or mass
+    matrix cannot be factored, the run stops and returns the states so far with ``complete=False``
+    and a ``message`` naming the time and the cause.
     """
     if method not in METHODS:
         raise DriveInputError(f"method = {method!r}: expected one of {METHODS}")
@@ -163,9 +188,11 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     # Dense LU: measured per solve at n = 187, LAPACK getrs 8 us, a dense inverse product 7 us,
     # SuperLU (splu, 1900 non-zeros in L + U) 16 us, scipy.linalg.lu_solve 24 us (wrapper overhead).
     # Factor -S_0 / (1 + alpha): then w = -S_0^{-1} R_lin is one getrs on R_lin / (1 + alpha).
-    lu, piv, info_lu = scipy.linalg.lapack.dgetrf(-S0 / a1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        lu, piv, info_lu = scipy.linalg.lapack.dgetrf(-S0 / a1)
     if info_lu != 0 or not np.all(np.isfinite(lu)):
-        raise ValueError(f"the effective matrix is singular (getrf info = {info_lu})")
+        return _start_only(y, v, method, h, f"stopped at t = 0: the effective matrix of the step is singular or not "
+                                            f"finite (getrf info = {info_lu}); check the masses and stiffnesses")
 
     def solve_neg(rhs: np.ndarray) -> np.ndarray:
         """-S_0^{-1} (1 + alpha) rhs."""
@@ -174,6 +201,7 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     # [K  B  f_c  s] @ [y_pred; v_pred; -1; -M(t_{n+1})] = K y_pred + B v_pred - f(t_{n+1}) in one product
     KBf = _matvec_operator(np.hstack([K, B, f_const[:, None], shape[:, None]]))
     Mop = _matvec_operator(M)
+    Kop, Bop = _matvec_operator(K), _matvec_operator(B)
     yv = np.empty(2 * n + 2)
     yv[2 * n] = -1.0
 
@@ -197,7 +225,10 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     # start: a_0 from the equation of motion at t = 0; F_n = B v + K y + Delta F c - f(t_n)
     delta = float(c @ y)
     F = B @ v + K @ y + mesh_force(delta) * c - (f_const + shape * torque[0])
-    a = np.linalg.solve(M, -F)
+    try:
+        a = np.linalg.solve(M, -F)
+    except np.linalg.LinAlgError as e:
+        return _start_only(y, v, method, h, f"stopped at t = 0: the mass matrix cannot be solved ({e})")
     r_now = regime(delta)
 
     # output buffers
@@ -209,12 +240,26 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
     Y = np.empty((n, n_out))
     YD = np.empty((n, n_out))
     T[0], Y[:, 0], YD[:, 0] = 0.0, y, v
+    energy = np.empty((3, n_out))  # E, P_in, P_d at the output samples
+
+    def store_energy(i: int, k_step: int, d: float) -> None:
+        with np.errstate(over="ignore", invalid="ignore"):
+            U = float(mesh_correction_potential(d, k_G, u_G, SCALAR)) if backlash else 0.0
+            energy[0, i] = 0.5 * float(v @ (Mop @ v)) + 0.5 * float(y @ (Kop @ y)) + U
+            energy[1, i] = float((f_const + shape * torque[k_step]) @ v)
+            energy[2, i] = float(v @ (Bop @ v))
+
+    store_energy(0, 0, float(c @ y))
     i_out = 1
     next_out = out_steps[1] if n_out > 1 else -1
 
     events: list[MeshEvent] = []
     newton_total = 0
     complete, message = True, ""
+    monitor, i_checked, energy_stop = EnergyMonitor(), 0, None
+    # HHT's first step overshoots the energy of unresolved modes (x40 at omega h = 100, Hilber & Hughes
+    # 1978) before dissipating it; the criterion is for the energy-conserving Newmark method
+    check_energy = method == "newmark"
     h2 = h * h * (0.5 - beta)
     hg1 = h * (1.0 - gamma)
     hg = h * gamma
@@ -293,13 +338,25 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
 
         if k_done == next_out:
             T[i_out], Y[:, i_out], YD[:, i_out] = k_done * h, y, v
+            store_energy(i_out, k_done, d)
             i_out += 1
             next_out = out_steps[i_out] if i_out < n_out else -1
+            if check_energy and i_out - i_checked >= ENERGY_CHUNK:
+                energy_stop = _energy_growth(monitor, T, energy, i_checked, i_out)
+                i_checked = i_out
+                if energy_stop is not None:
+                    break
 
-    if not complete and T[i_out - 1] != k_done * h:
+    if energy_stop is None and not complete and T[i_out - 1] != k_done * h:
         # a stopped run ends with its last good state, whether or not it was an output step
         T[i_out], Y[:, i_out], YD[:, i_out] = k_done * h, y, v
+        store_energy(i_out, k_done, delta)
         i_out += 1
+    if check_energy and energy_stop is None and i_checked < i_out:
+        energy_stop = _energy_growth(monitor, T, energy, i_checked, i_out)
+    if energy_stop is not None:  # keep the samples up to the first one that broke the energy criterion
+        i_out, complete, message = energy_stop[0] + 1, False, energy_stop[1]
+        events = [e for e in events if e.time <= T[i_out - 1]]
     return Trajectory(t=T[:i_out].copy(), y=Y[:, :i_out].copy(), yd=YD[:, :i_out].copy(), events=tuple(events),
                       solver=f"implicit-{method}",
                       info={"steps": k_done, "newton_iterations": newton_total, "factorizations": 1, "h": h},

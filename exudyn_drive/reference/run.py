@@ -1,18 +1,33 @@
-"""The matrix reference engine end to end: model -> system -> solver -> `RunResult`."""
+"""The matrix reference engine end to end: model -> system -> solver -> `RunResult`.
+
+A run that cannot go on stops and says why (``complete`` False, ``message``), keeping what it
+computed: a non-finite state or a mesh deformation beyond any plausible motion (the exact
+propagator), a failed Newton iteration (the implicit solver), energy growth beyond the work of
+the forces (`analysis.divergence`: checked during the implicit solve, after the exact one), and
+a numerical failure of the linear algebra on degenerate data (numpy's LinAlgError; a ValueError
+or FloatingPointError where the system's matrices are not finite, the mass matrix is singular to
+working precision or the eigenfrequencies are beyond what double precision integrates). Any
+other exception is a bug and propagates.
+"""
 from __future__ import annotations
 
 import time
 
 import numpy as np
+import scipy.linalg as sl
 
 from ..analysis.condensation import master_modes
+from ..analysis.divergence import first_energy_growth, growth_message
 from ..drive.model import DriveModel
 from ..errors import DriveInputError
 from ..results import RunResult
 from .exact import propagate_exact
 from .system import PiecewiseLinearSystem
+from .trajectory import Trajectory
 
 SOLVERS = ("exact", "implicit")
+MAX_FREQUENCY_HZ = 1e9  # beyond this the data are degenerate for a run of milliseconds to seconds
+MAX_MASS_CONDITION = 1e14
 
 
 def build_system(model: DriveModel, mesh: str = "backlash", modes: int | None = None) -> PiecewiseLinearSystem:
@@ -21,6 +36,52 @@ def build_system(model: DriveModel, mesh: str = "backlash", modes: int | None = 
     if modes is not None and modes < system.n:
         system = system.condensed(master_modes(model, modes))
     return system
+
+
+def degenerate_data(system: PiecewiseLinearSystem) -> str | None:
+    """Why the system's data cannot be integrated in double precision, or None if they look sound."""
+    for name in ("M", "B", "K", "f_const", "load_shape", "y0"):
+        if not np.all(np.isfinite(getattr(system, name))):
+            return f"the system's {name} is not finite"
+    try:
+        m = np.linalg.eigvalsh(system.M)
+        if m.min() <= 0 or m.max() / m.min() > MAX_MASS_CONDITION:
+            return (f"the mass matrix is singular to working precision (eigenvalues {m.min():.3g} to {m.max():.3g}); "
+                    "check the masses and inertias")
+        w2 = sl.eigh(system.K, system.M, eigvals_only=True)
+    except (np.linalg.LinAlgError, ValueError) as e:
+        return f"the eigenvalue problem of K and M fails ({e})"
+    f_max = float(np.sqrt(max(w2.max(), 0.0)) / (2 * np.pi))
+    mesh_hz = float(np.sqrt(abs(system.k_G) * float(system.c @ np.linalg.solve(system.M, system.c))) / (2 * np.pi))
+    if not (np.isfinite(f_max) and np.isfinite(mesh_hz)) or max(f_max, mesh_hz) > MAX_FREQUENCY_HZ:
+        return (f"the largest eigenfrequency is {max(f_max, mesh_hz):.3g} Hz (mesh stiffness and masses), beyond "
+                f"{MAX_FREQUENCY_HZ:g} Hz; check the stiffnesses and masses")
+    return None
+
+
+def _stopped(model: DriveModel, mesh: str, solver: str, modes, message: str, wall0: float) -> RunResult:
+    """A run that computed nothing beyond its start state (t = 0), with the reason."""
+    q0 = model.static_state[:, None]
+    return RunResult(model=model, engine="matrix", mesh=mesh, solver=solver, t=np.zeros(1), q=q0.copy(),
+                     qd=np.zeros_like(q0), events=(), modes=modes, wall_time_s=time.perf_counter() - wall0,
+                     complete=False, message=message, info={})
+
+
+def _truncate(traj: Trajectory, k: int, message: str) -> Trajectory:
+    """The trajectory up to and including sample k, stopped with ``message``."""
+    t_k = traj.t[k]
+    return Trajectory(t=traj.t[:k + 1], y=traj.y[:, :k + 1], yd=traj.yd[:, :k + 1],
+                      events=tuple(e for e in traj.events if e.time <= t_k), solver=traj.solver,
+                      info={**traj.info, "stopped_at_sample": k}, complete=False, message=message)
+
+
+def energy_check(system: PiecewiseLinearSystem, traj: Trajectory) -> Trajectory:
+    """`traj`, or its part up to the first sample whose energy grew beyond the work of the forces."""
+    E, P_in, P_d = system.energy_terms(traj.t, traj.y, traj.yd)
+    k = first_energy_growth(traj.t, E, P_in, P_d)
+    if k is None:
+        return traj
+    return _truncate(traj, k, growth_message(float(traj.t[k]), float(E[k]), float(E[0])))
 
 
 def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact", modes: int | None = None,
@@ -36,14 +97,24 @@ def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact",
     if not (np.isfinite(t_end) and t_end > 0):
         raise DriveInputError(f"t_end = {t_end}: expected a positive duration in s")
     t0 = time.perf_counter()
-    system = build_system(model, mesh, modes)
-    if solver == "exact":
-        traj = propagate_exact(system, t_end, output_step)
-    else:
-        from .implicit import integrate_implicit
+    name = "exact" if solver == "exact" else "implicit-newmark"
+    try:
+        system = build_system(model, mesh, modes)
+        if solver == "exact":
+            traj = energy_check(system, propagate_exact(system, t_end, output_step))
+        else:
+            from .implicit import integrate_implicit
 
-        every = max(1, int(round(output_step / h)))
-        traj = integrate_implicit(system, t_end, h, output_every=every)
+            every = max(1, int(round(output_step / h)))
+            traj = integrate_implicit(system, t_end, h, output_every=every)
+    except np.linalg.LinAlgError as e:
+        return _stopped(model, mesh, name, modes, f"numerical failure of the {solver} solver: {e}", t0)
+    except (ValueError, FloatingPointError, OverflowError, ZeroDivisionError) as e:
+        why = degenerate_data(PiecewiseLinearSystem.from_model(model, mesh))
+        if why is None:
+            raise  # sound data: a bug
+        return _stopped(model, mesh, name, modes, f"numerical failure of the {solver} solver "
+                        f"({type(e).__name__}: {str(e).splitlines()[0][:100]}): {why}", t0)
     q, qd = system.full(traj.y), system.full(traj.yd)
     return RunResult(model=model, engine="matrix", mesh=mesh, solver=traj.solver, t=traj.t, q=q, qd=qd,
                      events=traj.events, modes=modes if system.basis is not None else None,

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..drive.excitation import ShortCircuitTorque
-from ..drive.gear import BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_regime
+from ..drive.gear import (BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_correction_potential,
+                          mesh_regime)
 from ..drive.model import DriveModel, static_state
 from ..drive.ops import SCALAR
 from ..errors import DriveInputError
@@ -94,6 +95,19 @@ class PiecewiseLinearSystem:
         Mt = self.torque(t)
         return self.f_const[:, None] + np.multiply.outer(self.load_shape, Mt) if np.ndim(Mt) \
             else self.f_const + self.load_shape * Mt
+
+    def energy_terms(self, t: np.ndarray, y: np.ndarray, yd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(E, P_in, P_d) at the samples: mechanical energy 1/2 y'^T M y' + 1/2 y^T K y + U(delta) (U the
+        potential of Delta F), power of the loads (f_c + s M(t)) . y', power of the damping y'^T B y'
+        (creep included: B holds it). For `analysis.divergence`."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            E = 0.5 * np.einsum("it,it->t", yd, self.M @ yd) + 0.5 * np.einsum("it,it->t", y, self.K @ y)
+            if self.backlash:
+                E = E + mesh_correction_potential(self.c @ y, self.k_G, self.u_G)
+            load = self.f_const[:, None] + np.multiply.outer(self.load_shape, np.asarray(self.torque(t), dtype=float))
+            P_in = np.einsum("it,it->t", load, yd)
+            P_d = np.einsum("it,it->t", yd, self.B @ yd)
+        return E, P_in, P_d
 
     def full(self, y: np.ndarray) -> np.ndarray:
         """Physical coordinates q from the system's coordinates (identity for the full model)."""
