@@ -2,9 +2,11 @@
 
 ``exudyn-drive [--debug] run | validate | modes | condensation | bench | sweep | load-map |
 stability-map | params``.
-Bad input (an option, a parameter file, an output folder: a `DriveInputError`) prints one line
-per problem and exits with status 2; ``exudyn-drive --debug ...`` shows the traceback instead.
-Any other exception is a bug and keeps its traceback. The options shared by the commands are
+Bad input (an option, a parameter file, an output folder: a `DriveInputError`), a file that
+cannot be read or written (any OSError: a full disk, permissions) and running out of memory
+print one line per problem and exit with status 2; ``exudyn-drive --debug ...`` shows the
+traceback instead. A run that stopped early (incomplete) exits with status 1. Any other
+exception is a bug and keeps its traceback. The options shared by the commands are
 those of `studies.options` (one name, meaning and default each).
 """
 from __future__ import annotations
@@ -21,6 +23,7 @@ from .studies.cases import N_DOF, check_simulation, integration_step, uses_h
 from .studies.options import add_h, add_operating_point, add_output, add_simulation, output_step, resolve_modes
 
 ENGINE_NAMES = {"exudyn": "Exudyn", "matrix": "matrix"}
+MAX_REPEATS = 100  # bench --repeats
 
 
 def _model(args: argparse.Namespace):
@@ -96,10 +99,17 @@ def run_options(args: argparse.Namespace) -> dict:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from .files import output_lock
+
+    kw = run_options(args)
+    with output_lock(args.out):  # held until the files are written: a second run into the folder is refused
+        return _run(args, kw)
+
+
+def _run(args: argparse.Namespace, kw: dict) -> int:
     from .api import simulate
     from .files import prepare_output_dir
 
-    kw = run_options(args)
     out = prepare_output_dir(args.out, args.overwrite)  # fail before the work, not after
     model = _model(args)
     what = "full 187 DOF" if kw.get("modes") is None else f"{kw['modes']} modes"
@@ -126,14 +136,16 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     from .crosscheck.validate import validate
-    from .files import prepare_output_dir
+    from .files import output_lock, prepare_output_dir
 
     step = output_step(args.rate, args.t_end)
     check_simulation("exudyn", "backlash", "exact", None, args.t_end, step, args.h)
-    out = prepare_output_dir(args.out, args.overwrite)
-    model = _model(args)
-    print("cross-validating the Exudyn model against the matrix reference ...", flush=True)
-    rep = validate(model, out_dir=out, t_end=args.t_end, h=integration_step(args.h, step), output_step=step)
+    check_simulation("matrix", "backlash", "exact", None, args.t_end, step, None)
+    with output_lock(args.out):
+        out = prepare_output_dir(args.out, args.overwrite)
+        model = _model(args)
+        print("cross-validating the Exudyn model against the matrix reference ...", flush=True)
+        rep = validate(model, out_dir=out, t_end=args.t_end, h=integration_step(args.h, step), output_step=step)
     for c in rep["checks"]:
         flag = "pass" if c["pass"] else ("FAIL" if c["gates"] else "info")
         print(f"  [{flag}] {c['quantity']}: {c['max_rel_diff']:.3e} (tolerance {c['tolerance']:.1e})")
@@ -142,7 +154,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_condensation(args: argparse.Namespace) -> int:
-    from .files import prepare_output_dir
+    from .files import output_lock, prepare_output_dir
     from .studies.condensation import condensation_study
 
     for m in args.modes_list or ():
@@ -153,10 +165,14 @@ def cmd_condensation(args: argparse.Namespace) -> int:
             raise DriveInputError(f"option --horizons: {T:g} s, expected a positive duration in s (below 1000 s)")
     if not args.accuracy > 0:
         raise DriveInputError(f"option --accuracy = {args.accuracy:g}: expected a positive error (39)")
-    out = prepare_output_dir(args.out, args.overwrite)
-    model = _model(args)
-    paths = condensation_study(model, out, modes=args.modes_list, horizons=args.horizons,
-                               accuracy=args.accuracy, progress=print)
+    from .studies.limits import check_run_resources
+
+    check_run_resources("matrix", max(args.horizons), 1e-4, None, runs_at_once=2)  # the full and a condensed run
+    with output_lock(args.out):
+        out = prepare_output_dir(args.out, args.overwrite)
+        model = _model(args)
+        paths = condensation_study(model, out, modes=args.modes_list, horizons=args.horizons,
+                                   accuracy=args.accuracy, progress=print)
     print(f"wrote {len(paths)} files to {out}/: " + ", ".join(p.name for p in paths))
     return 0
 
@@ -164,8 +180,9 @@ def cmd_condensation(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import format_table, run_bench, write_json
 
-    if args.repeats is not None and args.repeats < 1:
-        raise DriveInputError(f"option --repeats = {args.repeats}: expected a positive number of repeats")
+    if args.repeats is not None and not 1 <= args.repeats <= MAX_REPEATS:
+        raise DriveInputError(f"option --repeats = {args.repeats}: expected a positive number of repeats, at most "
+                              f"{MAX_REPEATS}")
     print("benchmark (medians of repeated runs in this process; compare ratios, not seconds) ...", flush=True)
     result = run_bench(quick=args.quick, repeats=args.repeats)
     print(format_table(result))
@@ -267,6 +284,17 @@ def main(argv: list[str] | None = None) -> int:
             raise
         for line in str(e).splitlines():
             print(f"exudyn-drive: error: {line}", file=sys.stderr)
+        return 2
+    except OSError as e:  # a file the command reads or writes (disk full, permissions, ...)
+        if args.debug:
+            raise
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"exudyn-drive: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        if args.debug:
+            raise
+        print("exudyn-drive: error: out of memory; lower --t-end or --rate (or the number of cases)", file=sys.stderr)
         return 2
 
 

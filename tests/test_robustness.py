@@ -23,7 +23,7 @@ BAD_OPTIONS = [
     (["run", "--t-end", "-1"], "option --t-end = -1: expected a positive duration in s"),
     (["run", "--t-end", "0"], "option --t-end = 0: expected a positive duration"),
     (["run", "--rate", "0"], "option --rate = 0: expected a positive output rate"),
-    (["run", "--rate", "1e9"], "option --rate = 1e+09: expected a positive output rate in 1/s with at most 5e7 samples"),
+    (["run", "--rate", "1e9"], "option --rate = 1e+09: expected a positive output rate in 1/s with at most 1e+07 samples"),
     (["run", "--modes", "0"], "option --modes = 0: expected 1 <= M <= 187"),
     (["run", "--modes", "500"], "option --modes = 500: expected 1 <= M <= 187"),
     (["modes", "--params", "/nonexistent/drive.toml"], "parameter file '/nonexistent/drive.toml': not found"),
@@ -103,26 +103,33 @@ def _wait_for(condition, proc, what: str, timeout: float = 180.0) -> None:
         time.sleep(0.002)
 
 
-def _assert_whole(out):
-    """Every file in place parses whole: sensors.csv has all rows, summary.json is JSON, PNGs end."""
-    if (out / "sensors.csv").exists():
-        lines = (out / "sensors.csv").read_text().splitlines()
-        assert len(lines) == 502 and all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
-    if (out / "summary.json").exists():
-        assert json.loads((out / "summary.json").read_text())["samples"] == 501
-    for png in (out / "figures").glob("[!.]*.png") if (out / "figures").exists() else []:
+def _assert_whole_or_nothing(out):
+    """The folder holds a complete result (its manifest verifies, every file parses whole) or no result file."""
+    from exudyn_drive.files import verify_output
+
+    if not (out / "manifest.json").exists():
+        assert not (out / "sensors.csv").exists() and not (out / "summary.json").exists()
+        return
+    listed = verify_output(out)["files"]
+    assert {"sensors.csv", "summary.json"} <= set(listed)
+    lines = (out / "sensors.csv").read_text().splitlines()
+    assert len(lines) == 502 and all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
+    assert json.loads((out / "summary.json").read_text())["samples"] == 501
+    for png in (out / "figures").glob("*.png"):
         assert png.read_bytes()[-8:] == b"IEND\xaeB`\x82"  # complete PNG
 
 
-def test_killed_run_leaves_no_partial_file_in_place(tmp_path):
-    """SIGKILL at three moments of writing a run's files: whatever is in place parses whole."""
-    def written(out):  # a file of the run, complete or temporary (not the folder's write test)
-        return [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".tmp-write-test")]
+def test_killed_run_leaves_its_files_all_or_none(tmp_path):
+    """SIGKILL at three moments of writing a run's files: the folder holds the whole result or none of it."""
+    from exudyn_drive.files import is_own_name
+
+    def staged(out):  # a file of the run in its staging folder
+        return out.is_dir() and any(p.is_file() for d in out.glob(".exudyn-drive-stage-*") for p in d.rglob("*"))
 
     moments = {
-        "the first file (or its temporary file) appeared": lambda out: out.is_dir() and bool(written(out)),
+        "the first staged file appeared": staged,
+        "a figure is staged": lambda out: any(out.glob(".exudyn-drive-stage-*/figures/*.png")),
         "sensors.csv is in place": lambda out: (out / "sensors.csv").exists(),
-        "the first figure is in place": lambda out: any((out / "figures").glob("[!.]*.png")),
     }
     for k, (what, condition) in enumerate(moments.items()):
         out = tmp_path / f"k{k}"
@@ -133,16 +140,18 @@ def test_killed_run_leaves_no_partial_file_in_place(tmp_path):
         finally:
             p.send_signal(signal.SIGKILL)
             p.wait()
-        _assert_whole(out)
-        if k >= 1:
-            assert (out / "sensors.csv").exists()
-        if k == 2:  # the figures come after both tables
-            assert (out / "summary.json").exists()
-    # a later run into the same folder clears the temporary files a kill left behind
-    (out / ".tmp-sensors.stale.csv").write_text("half a file")
+        _assert_whole_or_nothing(out)
+        if k == 2:  # in place means committed: every file of the result is there
+            assert (out / "summary.json").exists() and len(list((out / "figures").glob("*.png"))) == 7
+    # a later run into the folder removes what the killed run left (its staging folder, a temporary file),
+    # and never a user's file, however it is named
+    out = tmp_path / "k0"  # killed while staging: its staging folder is left
+    assert [f for f in os.listdir(out) if f.startswith(".exudyn-drive-stage-")]
+    (out / ".tmp-sensors.mine.csv").write_text("a user's file")
     assert main(["run", "--engine", "matrix", "--t-end", "0.005", "--no-figures", "--overwrite", "--out",
                  str(out)]) == 0
-    assert not list(out.rglob(".tmp-*"))
+    assert not [f for f in os.listdir(out) if is_own_name(f)]
+    assert (out / ".tmp-sensors.mine.csv").read_text() == "a user's file"
 
 
 @pytest.mark.parametrize("delay", [0.0, 2.0])
@@ -173,4 +182,6 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
             assert summary["samples"] == 2001
         else:
             assert summary["samples"] < 2001 and summary["message"]
-    assert not [f for f in os.listdir(out) if f.startswith(".tmp-") and not f.startswith(".tmp-write")]
+    from exudyn_drive.files import is_own_name
+
+    assert not [f for f in os.listdir(out) if is_own_name(f)]  # no lock file, staging folder or temporary left

@@ -131,12 +131,24 @@ def check_simulation(engine: str, mesh: str, solver: str, modes: int | None, t_e
         if not (math.isfinite(h) and 0 < h <= output_step):
             raise DriveInputError(f"option --h = {h:g}: expected a time step in s, positive and at most the "
                                   f"output interval 1/rate = {output_step:g} s")
+    from .limits import check_run_resources
+
+    check_run_resources(engine, t_end, output_step, integration_step(h, output_step) if uses_h(engine, solver) else None)
 
 
 def case_spec(case: Case, config: SweepConfig) -> dict:
-    """The full, JSON-serialisable description of one case; it travels to the worker."""
+    """The full, JSON-serialisable description of one case; it travels to the worker.
+
+    Besides the options: ``data``, a digest of the merged parameter set (default data and
+    overrides, `provenance.data_digest`), and ``code``, the version of the code that computes it
+    (`provenance.code_version`); a stored case of other data or other code is not reused.
+    """
+    from .provenance import code_version, data_digest
+
+    engine = config.engine if config.kind == "load" else None
     spec = {"kind": config.kind, "speed_kmh": case.speed_kmh, "s0": case.s0,
-            "overrides": config.overrides or {}, "params_name": config.params_name}
+            "overrides": config.overrides or {}, "params_name": config.params_name,
+            "data": data_digest(parameters_of(config.overrides)), "code": code_version(engine)}
     if config.kind == "load":
         matrix = config.engine == "matrix"
         h = integration_step(config.h, config.output_step) if uses_h(config.engine, config.solver) else None
@@ -149,8 +161,13 @@ def case_spec(case: Case, config: SweepConfig) -> dict:
 
 
 def case_id(spec: dict) -> str:
-    """Readable and unique: ``load_v200_s0.005_pcontinuous_1a2b3c4d5e6f``."""
-    digest = hashlib.sha1(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:12]
+    """Readable and unique: ``load_v200_s0.005_pcontinuous_1a2b3c4d5e6f``.
+
+    The hash covers the whole description but the code version: a case computed by older code
+    keeps its file name and is recomputed into it (`store.load_case` compares the full spec).
+    """
+    digest = hashlib.sha1(json.dumps({k: v for k, v in spec.items() if k != "code"}, sort_keys=True,
+                                     default=str).encode()).hexdigest()[:12]
     phase = spec.get("phase", "-")
     ph = "data" if phase is None else (phase if isinstance(phase, str) else f"{phase:.6g}")
     return f"{spec['kind']}_v{spec['speed_kmh']:.6g}_s{spec['s0']:.6g}_p{ph}_{digest}"
@@ -181,11 +198,11 @@ def load_overrides(path: str | Path | None) -> tuple[dict | None, str]:
     """A parameter file as the nested override dict sent to the workers (validated here first)."""
     if path is None:
         return None, "default"
-    import tomllib
-
     from ..parameters import load_parameters
 
+    from ..parameters.load import read_parameter_file
+
     p = Path(path)
-    params = load_parameters(p)  # ParameterError names the key
-    with open(p, "rb") as f:
-        return tomllib.load(f), params.meta.name
+    raw = read_parameter_file(p)  # read once: what is checked is what travels to the workers
+    params = load_parameters(None, overrides=raw)  # ParameterError names the key
+    return raw, params.meta.name

@@ -15,8 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DriveInputError
-from .cases import DEFAULT_MODES, SweepConfig, grid, load_overrides
+from ..files import output_lock
+from .cases import DEFAULT_MODES, SweepConfig, check_case, grid, load_overrides
 from .executors import check_execution
+from .limits import MAX_CASES, check_cases
 from .loadmap import DEFAULT_S0_RANGE as LOAD_MAP_S0_RANGE
 from .loadmap import DEFAULT_SPEEDS_KMH as LOAD_MAP_SPEEDS_KMH
 from .options import (add_operating_point, add_output, add_simulation, check_out, output_step, phase_arg,
@@ -37,6 +39,12 @@ def _add_execution(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def _add_retry(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--retry-incomplete", action="store_true",
+                    help="compute again the cases stored incomplete (a simulation that stopped early); by default "
+                         "they are reused and reported with their reason")
+
+
 def _add_phase(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--phase", type=phase_arg, nargs="+", default=[None], metavar="P",
                     help="fault phase(s) Omega dt in rad, 'continuous', or 'data' (default: the data's)")
@@ -55,9 +63,9 @@ def _s0_values(args, default: tuple[float, float, int]) -> list[float]:
     if args.s0 is not None:
         return list(args.s0)
     lo, hi, n = args.s0_range if args.s0_range is not None else default
-    if not (0 < lo < hi < 0.5) or int(n) != n or n < 1:
+    if not (0 < lo < hi < 0.5) or int(n) != n or not 1 <= n <= MAX_CASES:
         raise DriveInputError(f"option --s0-range = {lo:g} {hi:g} {n:g}: expected 0 < MIN < MAX < 0.5 and a whole "
-                              "N >= 1")
+                              f"N from 1 to {MAX_CASES}")
     return [float(x) for x in np.geomspace(lo, hi, int(n))]
 
 
@@ -88,10 +96,18 @@ def _describe(cfg: SweepConfig) -> str:
 
 
 def _finish(rep, paths: list[Path]) -> int:
+    """Print what was written and what is not finished; 0 if every case finished complete, else 1."""
     out = rep.out
     print(f"wrote {len(rep.computed)} new case files to {out / 'cases'}/ "
-          f"({len(rep.case_ids) - len(rep.missing)}/{len(rep.case_ids)} cases finished) and "
+          f"({len(rep.finished)}/{len(rep.case_ids)} cases finished) and "
           + ", ".join(str(p.relative_to(out)) if p.is_relative_to(out) else str(p) for p in paths) + f" in {out}/")
+    if rep.incomplete:
+        print(f"{len(rep.incomplete)} cases incomplete (the simulation stopped early; stored with the reason, "
+              "--retry-incomplete computes them again):")
+        for cid, why in list(rep.incomplete.items())[:5]:
+            print(f"  {cid}: {why}")
+        if len(rep.incomplete) > 5:
+            print(f"  ... and {len(rep.incomplete) - 5} more (results.csv: status, message)")
     if rep.failed:
         print(f"{len(rep.failed)} cases failed (rerun to retry them): " + ", ".join(list(rep.failed)[:5]))
     elif rep.missing:
@@ -104,12 +120,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import run_sweep
 
     _check_common(args)
+    check_cases(len(args.speed_kmh) * len(args.s0) * len(args.phase))
     cfg = _load_config(args)
     cases = grid(args.speed_kmh, args.s0, args.phase)
+    for c in cases:
+        check_case(c)  # before the output folder is touched
     print(f"sweep of {len(cases)} cases: {len(args.speed_kmh)} speeds x {len(args.s0)} creepages x "
           f"{len(args.phase)} phases; {_describe(cfg)}", flush=True)
-    rep = run_sweep(cases, cfg, evaluate_load, args.out, workers=args.workers, cluster=args.cluster,
-                    max_cases=args.max_cases, resume=not args.overwrite, progress=not args.no_progress)
+    with output_lock(args.out):
+        rep = run_sweep(cases, cfg, evaluate_load, args.out, workers=args.workers, cluster=args.cluster,
+                        max_cases=args.max_cases, resume=not args.overwrite, retry_incomplete=args.retry_incomplete,
+                        progress=not args.no_progress)
     return _finish(rep, [rep.csv_path])
 
 
@@ -118,12 +139,13 @@ def cmd_load_map(args: argparse.Namespace) -> int:
 
     _check_common(args)
     s0 = _s0_values(args, LOAD_MAP_S0_RANGE)
+    check_cases(len(args.speed_kmh) * len(s0) * len(args.phase))
     cfg = _load_config(args)
     print(f"load map: {len(args.speed_kmh)} speeds x {len(s0)} creepages x {len(args.phase)} phases; "
           f"{_describe(cfg)}", flush=True)
     rep, paths = load_map(args.speed_kmh, s0, args.phase, out=args.out, config=cfg, workers=args.workers,
                           cluster=args.cluster, figures=not args.no_figures, progress=not args.no_progress,
-                          max_cases=args.max_cases, resume=not args.overwrite)
+                          max_cases=args.max_cases, resume=not args.overwrite, retry_incomplete=args.retry_incomplete)
     return _finish(rep, [rep.csv_path, *paths])
 
 
@@ -133,6 +155,7 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
 
     _check_common(args)
     s0 = _s0_values(args, STABILITY_MAP_S0_RANGE)
+    check_cases(len(args.speed_kmh) * len(s0))
     overrides, name = load_overrides(args.params)
     print(f"stability map: {len(args.speed_kmh)} speeds x {len(s0)} creepages, damped eigenvalues of the "
           f"187-DOF model ({name} data)", flush=True)
@@ -162,6 +185,7 @@ def add_commands(subparsers) -> None:
     _add_phase(sp)
     add_simulation(sp, engine_default="matrix", modes_default=DEFAULT_MODES)
     _add_execution(sp)
+    _add_retry(sp)
     add_output(sp, "out/sweep", sweep=True)
     sp.set_defaults(func=cmd_sweep)
 
@@ -176,6 +200,7 @@ def add_commands(subparsers) -> None:
     _add_phase(sp)
     add_simulation(sp, engine_default="matrix", modes_default=DEFAULT_MODES)
     _add_execution(sp)
+    _add_retry(sp)
     add_output(sp, "out/load_map", sweep=True)
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG heat maps")
     sp.set_defaults(func=cmd_load_map)

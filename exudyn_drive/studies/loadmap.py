@@ -20,8 +20,8 @@ import numpy as np
 from ..api import simulate
 from ..drive.gear import GAP
 from ..errors import DriveInputError
-from ..files import save_figure_atomic
-from .cases import Case, SweepConfig, grid, model_of, parameters_of
+from ..files import output_lock, save_figure_atomic
+from .cases import Case, SweepConfig, check_case, grid, model_of, parameters_of
 from .mapplot import adhesion_maximum_curve, grid_of, heatmap, pyplot
 from .store import write_csv
 from .sweep import SweepReport, run_sweep
@@ -43,6 +43,13 @@ QUANTITIES = (
     ("claw_clutch_torque", "N m", "claw-clutch torque", True),
 )
 EVENT_COLUMNS = ("first_mesh_opening [s]", "mesh_contact_losses [-]", "back_flank_contacts [-]", "impacts [-]")
+# the columns of a load case's row, in order (`load_metrics`)
+LOAD_COLUMNS = (("speed [km/h]", "s0 [-]", "phase_requested [-]", "phase [rad]", "engine [-]", "solver [-]", "mesh [-]",
+                 "modes [-]", "t_end [s]", "dmu_ds(s0) [-]", "s_max [-]", "steady_motor_torque [N m]", "complete [-]",
+                 "message [-]")
+                + tuple(c for n, u, _t, total in QUANTITIES
+                        for c in (f"{n}_peak [{u}]", f"{n}_t_peak [s]") + ((f"{n}_dynamic_factor [-]",) if total else ()))
+                + ("peaks_at_t_end [-]",) + EVENT_COLUMNS)
 
 
 def _phase_label(phase) -> str:
@@ -58,7 +65,8 @@ def load_metrics(result, spec: dict) -> dict:
            "phase [rad]": m.torque.phase, "engine [-]": result.engine, "solver [-]": result.solver,
            "mesh [-]": result.mesh, "modes [-]": result.modes, "t_end [s]": float(t[-1]),
            "dmu_ds(s0) [-]": float(m.law.dmu_ds(m.s0, v)), "s_max [-]": m.law.maximum(v)[0],
-           "steady_motor_torque [N m]": m.torque.M_steady, "complete [-]": int(bool(result.complete))}
+           "steady_motor_torque [N m]": m.torque.M_steady, "complete [-]": int(bool(result.complete)),
+           "message [-]": result.message}
     for name, unit, _title, total in QUANTITIES:
         x = np.abs(result.signal(name).values)
         i = int(np.nanargmax(x))
@@ -93,6 +101,9 @@ def evaluate_load(spec: dict) -> dict:
     if spec.get("kind") != "load":
         raise DriveInputError(f"case kind {spec.get('kind')!r}: the load evaluator computes 'load' cases")
     return load_metrics(simulate_case(spec), spec)
+
+
+evaluate_load.columns = LOAD_COLUMNS  # results.csv's header, also when no case has a row
 
 
 def worst_cases(rows: list[dict]) -> list[dict]:
@@ -162,16 +173,24 @@ def plot_load_maps(rows: list[dict], params, fig_dir: Path, title_suffix: str) -
 
 def load_map(speeds_kmh=DEFAULT_SPEEDS_KMH, s0=DEFAULT_S0, phases=(None,), out: str | Path = "out/load_map",
              config: SweepConfig | None = None, workers: int = 1, cluster: str = "local", figures: bool = True,
-             progress: bool = True, max_cases: int | None = None, resume: bool = True,
+             progress: bool = True, max_cases: int | None = None, resume: bool = True, retry_incomplete: bool = False,
              log: Callable[[str], None] | None = print) -> tuple[SweepReport, list[Path]]:
     """Run the load sweep; write load_map.csv, worst_cases.csv and figures/load_map_*.png."""
     out = Path(out)
-    config = config or SweepConfig(kind="load")
+    for c in grid(speeds_kmh, s0, phases):
+        check_case(c)  # before the output folder is touched
+    with output_lock(out):
+        return _load_map(speeds_kmh, s0, phases, out, config or SweepConfig(kind="load"), workers, cluster, figures,
+                         progress, max_cases, resume, retry_incomplete, log)
+
+
+def _load_map(speeds_kmh, s0, phases, out: Path, config: SweepConfig, workers, cluster, figures, progress, max_cases,
+              resume, retry_incomplete, log) -> tuple[SweepReport, list[Path]]:
     cases: list[Case] = grid(speeds_kmh, s0, phases)
     rep = run_sweep(cases, config, evaluate_load, out, workers=workers, cluster=cluster, progress=progress,
-                    max_cases=max_cases, resume=resume, log=log)
+                    max_cases=max_cases, resume=resume, retry_incomplete=retry_incomplete, log=log)
     rows = rep.rows
-    paths = [write_csv(out / "load_map.csv", rows)]
+    paths = [write_csv(out / "load_map.csv", rows, columns=LOAD_COLUMNS + ("status [-]", "message [-]"))]
     if rows:
         paths.append(write_csv(out / "worst_cases.csv", worst_cases(rows)))
     if figures and rows:

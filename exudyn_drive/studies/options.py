@@ -21,10 +21,11 @@ import math
 from pathlib import Path
 
 from ..errors import DriveInputError
+from ..files.folder import user_entries
 from .cases import DEFAULT_H
+from .limits import MAX_SAMPLES
 from .store import is_sweep_folder
 
-MAX_SAMPLES = 5e7  # t_end x rate (the messages say 5e7): more would not fit in memory (187 x 2 rows)
 
 ENGINE_CHOICES = ("exudyn", "matrix")
 ENGINE_HELP = {  # why each command defaults to its engine
@@ -43,6 +44,13 @@ def modes_arg(text: str) -> int | str:
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected a number of master modes or 'full'") from None
+
+
+def out_arg(text: str) -> Path:
+    """``--out``: a folder name; an empty one is refused (it would silently mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("'': expected a folder name ('.' for the current folder)")
+    return Path(text)
 
 
 def phase_arg(text: str):
@@ -103,13 +111,13 @@ def add_h(sp: argparse.ArgumentParser) -> None:
 def add_output(sp: argparse.ArgumentParser, default_out: str, sweep: bool = False) -> None:
     """``--out``, ``--overwrite`` (a sweep folder is resumed; --overwrite recomputes its cases)."""
     if sweep:
-        sp.add_argument("--out", type=Path, default=Path(default_out), metavar="DIR",
+        sp.add_argument("--out", type=out_arg, default=Path(default_out), metavar="DIR",
                         help=f"output folder (default {default_out}); an existing sweep folder is resumed: only "
                              "the missing cases are computed")
         sp.add_argument("--overwrite", action="store_true",
                         help="compute every case again and replace the files (also in a folder that is not a sweep's)")
         return
-    sp.add_argument("--out", type=Path, default=Path(default_out), metavar="DIR",
+    sp.add_argument("--out", type=out_arg, default=Path(default_out), metavar="DIR",
                     help=f"output folder (default {default_out})")
     sp.add_argument("--overwrite", action="store_true", help="replace the files of an existing output folder")
 
@@ -125,7 +133,7 @@ def output_step(rate: float, t_end: float) -> float:
     check_t_end(t_end)
     if not (math.isfinite(rate) and rate > 0) or rate * t_end > MAX_SAMPLES:
         raise DriveInputError(f"option --rate = {rate:g}: expected a positive output rate in 1/s with at most "
-                              f"5e7 samples in all (t_end x rate = {rate * t_end:g})")
+                              f"{MAX_SAMPLES:.0e} samples in all (t_end x rate = {rate * t_end:g})")
     if rate * t_end < 1:
         raise DriveInputError(f"option --rate = {rate:g}: expected at least one output interval in t_end = "
                               f"{t_end:g} s (rate >= 1/t_end)")
@@ -143,6 +151,6 @@ def check_out(out: Path, overwrite: bool, sweep: bool = False) -> None:
     """Refuse an output path that is a file, or (sweeps) a foreign non-empty folder without --overwrite."""
     if out.exists() and not out.is_dir():
         raise DriveInputError(f"option --out = {str(out)!r}: exists and is not a folder")
-    if sweep and not overwrite and out.is_dir() and any(out.iterdir()) and not is_sweep_folder(out):
+    if sweep and not overwrite and out.is_dir() and user_entries(out) and not is_sweep_folder(out):
         raise DriveInputError(f"option --out = {str(out)!r}: exists, is not empty and is not a sweep folder "
                               "(no cases/ in it); choose another folder or pass --overwrite")

@@ -43,8 +43,8 @@ import numpy as np
 from ..analysis.modes import DampedMode, damped_modes
 from ..drive.model import DriveModel
 from ..errors import DriveInputError
-from ..files import save_figure_atomic
-from .cases import Case, SweepConfig, grid, model_of, parameters_of
+from ..files import output_lock, save_figure_atomic
+from .cases import Case, SweepConfig, check_case, grid, model_of, parameters_of
 from .mapplot import adhesion_maximum_curve, grid_of, heatmap, pyplot
 from .store import write_csv
 from .sweep import SweepReport, run_sweep
@@ -93,6 +93,15 @@ def evaluate_stability(spec: dict) -> dict:
     if spec.get("kind") != "stability":
         raise DriveInputError(f"case kind {spec.get('kind')!r}: the stability evaluator computes 'stability' cases")
     return stability_point(model_of(spec))
+
+
+# the columns of a stability case's row, in order (`stability_point`)
+STABILITY_COLUMNS = ("speed [km/h]", "s0 [-]", "mu(s0) [-]", "dmu_ds(s0) [-]", "b11 [N s/m]", "s_max [-]", "mu_max [-]",
+                     "max_real_part [1/s]", "max_real_part [Hz]", "max_real_part_freq [Hz]", "max_real_part_mode [-]",
+                     "least_damping_ratio [-]", "least_damped_mode [-]", "least_damped_freq [Hz]",
+                     "least_damped_real_part [1/s]", "unstable [-]", "unstable_modes [-]", "oscillatory_unstable [-]",
+                     "rolling_angle_eigenvalue [1/s]")
+evaluate_stability.columns = STABILITY_COLUMNS  # results.csv's header, also when no case has a row
 
 
 def _real_part(params, speed_kmh: float, s0: float, oscillatory: bool) -> float:
@@ -180,12 +189,21 @@ def stability_map(speeds_kmh=DEFAULT_SPEEDS_KMH, s0=DEFAULT_S0, out: str | Path 
                   resume: bool = True, log: Callable[[str], None] | None = print) -> tuple[SweepReport, list[Path]]:
     """Compute the map through the sweep engine; write stability_map.csv, stability_boundary.csv, .png."""
     out = Path(out)
+    for c in grid(speeds_kmh, s0):
+        check_case(c)  # before the output folder is touched
+    with output_lock(out):
+        return _stability_map(speeds_kmh, s0, out, overrides, params_name, workers, cluster, figures, progress,
+                              max_cases, resume, log)
+
+
+def _stability_map(speeds_kmh, s0, out: Path, overrides, params_name, workers, cluster, figures, progress, max_cases,
+                   resume, log) -> tuple[SweepReport, list[Path]]:
     cases: list[Case] = grid(speeds_kmh, s0)
     config = SweepConfig(kind="stability", modes=None, overrides=overrides, params_name=params_name)
     rep = run_sweep(cases, config, evaluate_stability, out, workers=workers, cluster=cluster, progress=progress,
                     max_cases=max_cases, resume=resume, log=log)
     rows = sorted(rep.rows, key=lambda r: (r["speed [km/h]"], r["s0 [-]"]))
-    paths = [write_csv(out / "stability_map.csv", rows)]
+    paths = [write_csv(out / "stability_map.csv", rows, columns=STABILITY_COLUMNS + ("status [-]", "message [-]"))]
     if rows:
         paths.append(write_csv(out / "stability_boundary.csv", boundary_rows(rows)))
     if figures and rows:
