@@ -76,6 +76,6 @@ def growth_message(t_k: float, E_k: float, E_0: float) -> str:
     """Why a run stopped at t_k."""
     if not np.isfinite(E_k):
         return f"diverged: the mechanical energy is not finite at t = {t_k:.6g} s"
-    return (f"diverged: the mechanical energy grew by {E_k - E_0:.3g} J at t = {t_k:.6g} s, more than "
+    return (f"diverged: the mechanical energy grew by {E_k - E_0:.3g} J by t = {t_k:.6g} s, more than "
             f"{GROWTH_FACTOR:g} times what the work of the loads and the damping and the start energy "
-            f"{E_0:.3g} J account for")
+            f"({E_0:.3g} J) can account for")

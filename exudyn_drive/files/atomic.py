@@ -34,6 +34,13 @@ def reason(e: OSError) -> str:
     return e.strerror or str(e) or type(e).__name__
 
 
+def write_failure(path: Path, e: OSError) -> OutputError:
+    """The `OutputError` of a failed write of ``path`` (``filename`` and ``strerror`` kept for callers)."""
+    err = OutputError(f"cannot write {str(path)!r}: {reason(e)}")
+    err.filename, err.strerror, err.errno = str(path), reason(e), e.errno
+    return err
+
+
 @contextmanager
 def deferred_interrupts():
     """Hold SIGINT and SIGTERM back for a short block (delivered when it ends); main thread only."""
@@ -74,7 +81,7 @@ def atomic_path(path: Path):
         os.close(fd)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the permissions of a normal one
     except OSError as e:
-        raise OutputError(f"cannot write {str(path)!r}: {reason(e)}") from None
+        raise write_failure(path, e) from None
     try:
         yield Path(tmp)
         os.replace(tmp, path)
@@ -84,7 +91,7 @@ def atomic_path(path: Path):
         except OSError:
             pass
         if isinstance(e, OSError) and not isinstance(e, OutputError):
-            raise OutputError(f"cannot write {str(path)!r}: {reason(e)}") from None
+            raise write_failure(path, e) from None
         raise
 
 

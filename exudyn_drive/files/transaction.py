@@ -126,8 +126,10 @@ class OutputTransaction:
                         fsync_dir(d)
                 except OSError as e:
                     _undo(self.out, self.stage, old, moved_new, moved_old)
-                    raise OutputError(f"output folder {str(self.out)!r}: cannot move the new files into place "
-                                      f"({reason(e)}); the previous result is unchanged") from None
+                    err = OutputError(f"output folder {str(self.out)!r}: cannot move the new files into place "
+                                      f"({reason(e)}); nothing in the folder was changed")
+                    err.final = True
+                    raise err from None
             for rel in set(moved_old) - set(names):  # folders the previous result alone used (figures/)
                 _remove_empty_parents(self.out, PurePosixPath(rel).parent)
         finally:
@@ -189,11 +191,14 @@ def output_transaction(out_dir: str | Path, overwrite: bool = False, replaces: I
         try:
             yield tx
             tx.commit()
-        except OutputError:
-            raise
         except OSError as e:
-            where = f" ({e.filename})" if getattr(e, "filename", None) else ""
-            raise OutputError(f"output folder {str(out)!r}: cannot write the result{where}: {reason(e)}; the "
-                              "previous result is unchanged") from None
+            if getattr(e, "final", False):
+                raise
+            name = str(getattr(e, "filename", None) or "")
+            if name.startswith(str(stage)):
+                name = Path(name).relative_to(stage).as_posix()
+            what = f"cannot write {name}" if name else "cannot write the result"
+            raise OutputError(f"output folder {str(out)!r}: {what} ({reason(e)}); nothing in the folder "
+                              "was changed") from None
         finally:
             shutil.rmtree(stage, ignore_errors=True)

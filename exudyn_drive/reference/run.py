@@ -59,6 +59,23 @@ def degenerate_data(system: PiecewiseLinearSystem) -> str | None:
     return None
 
 
+def screen_data(system: PiecewiseLinearSystem) -> str | None:
+    """`degenerate_data`'s verdict from O(n^2) checks only (finite matrices, the mass matrix's diagonal,
+    the mesh frequency from it), run before every solve; None if nothing is visibly wrong."""
+    for name in ("M", "B", "K", "f_const", "load_shape", "y0"):
+        if not np.all(np.isfinite(getattr(system, name))):
+            return f"the system's {name} is not finite"
+    d = np.diag(system.M)
+    if d.min() <= 0 or d.max() / d.min() > MAX_MASS_CONDITION:
+        return (f"the mass matrix is singular to working precision (diagonal {d.min():.3g} to {d.max():.3g}); "
+                "check the masses and inertias")
+    mesh_hz = float(np.sqrt(abs(system.k_G) * float(np.sum(system.c ** 2 / d))) / (2 * np.pi))
+    if not np.isfinite(mesh_hz) or mesh_hz > MAX_FREQUENCY_HZ:
+        return (f"the mesh frequency is about {mesh_hz:.3g} Hz (k_G and the masses at the mesh), beyond "
+                f"{MAX_FREQUENCY_HZ:g} Hz; check the mesh stiffness and the masses")
+    return None
+
+
 def _stopped(model: DriveModel, mesh: str, solver: str, modes, message: str, wall0: float) -> RunResult:
     """A run that computed nothing beyond its start state (t = 0), with the reason."""
     q0 = model.static_state[:, None]
@@ -100,6 +117,9 @@ def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact",
     name = "exact" if solver == "exact" else "implicit-newmark"
     try:
         system = build_system(model, mesh, modes)
+        why = screen_data(system)
+        if why is not None:
+            return _stopped(model, mesh, name, modes, f"not started: {why}", t0)
         if solver == "exact":
             traj = energy_check(system, propagate_exact(system, t_end, output_step))
         else:

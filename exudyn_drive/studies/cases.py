@@ -133,7 +133,8 @@ def check_simulation(engine: str, mesh: str, solver: str, modes: int | None, t_e
                                   f"output interval 1/rate = {output_step:g} s")
     from .limits import check_run_resources
 
-    check_run_resources(engine, t_end, output_step, integration_step(h, output_step) if uses_h(engine, solver) else None)
+    check_run_resources(engine, t_end, output_step, integration_step(h, output_step) if uses_h(engine, solver) else None,
+                        h_given=h is not None)
 
 
 def case_spec(case: Case, config: SweepConfig) -> dict:

@@ -27,6 +27,7 @@ from typing import Callable, Iterable, Iterator
 from ..errors import DriveInputError
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+MAX_WORKERS = 256  # worker processes of one sweep (a Dask cluster brings its own)
 
 
 @contextmanager
@@ -80,8 +81,8 @@ def completed(executor: cf.Executor, futures: Iterable[cf.Future]) -> Iterator[c
 
 def check_execution(workers: int, cluster: str) -> None:
     """Refuse a bad ``--workers`` or ``--cluster`` before any work (DriveInputError)."""
-    if not (isinstance(workers, int) and workers >= 1):
-        raise DriveInputError(f"option --workers = {workers}: expected a positive integer")
+    if not (isinstance(workers, int) and 1 <= workers <= MAX_WORKERS):
+        raise DriveInputError(f"option --workers = {workers}: expected a positive integer, at most {MAX_WORKERS}")
     if cluster == "dask:":
         raise DriveInputError("option --cluster = 'dask:': expected dask:ADDRESS, e.g. dask:tcp://head:8786")
     if not (cluster in ("local", "dask-local") or cluster.startswith("dask:")):

@@ -79,19 +79,24 @@ def memory_estimate(engine: str, samples: float, steps: float = 0.0) -> float:
     return BASE_BYTES + BYTES_PER_SAMPLE.get(engine, BYTES_PER_SAMPLE["exudyn"]) * samples + BYTES_PER_STEP * steps
 
 
-def check_run_resources(engine: str, t_end: float, output_step: float, h: float | None, runs_at_once: int = 1) -> None:
-    """Refuse a run (or ``runs_at_once`` runs held together) beyond the samples, steps or memory limits."""
+def check_run_resources(engine: str, t_end: float, output_step: float, h: float | None, runs_at_once: int = 1,
+                        h_given: bool = True) -> None:
+    """Refuse a run (or ``runs_at_once`` runs held together) beyond the samples, steps or memory limits.
+
+    ``h``: the integration step used (None: the exact propagator); ``h_given``: the user chose it
+    (otherwise the messages say it is the default)."""
     samples = t_end / output_step + 1
     if samples > MAX_SAMPLES:
         raise DriveInputError(f"option --rate = {1 / output_step:g}: t_end x rate = {samples - 1:.3g} samples, the "
                               f"limit is {MAX_SAMPLES:.0e} samples; lower --rate or --t-end")
     steps = 0.0
     if h is not None:
+        opt = f"option --h = {h:g}" if h_given else f"option --h (default {h:g} s)"
         if h < MIN_H:
-            raise DriveInputError(f"option --h = {h:g}: below the smallest time step {MIN_H:g} s")
+            raise DriveInputError(f"{opt}: below the smallest time step, the limit is {MIN_H:g} s")
         steps = t_end / h
         if steps > MAX_STEPS:
-            raise DriveInputError(f"option --h = {h:g}: {steps:.3g} integration steps in t_end = {t_end:g} s, the "
+            raise DriveInputError(f"{opt}: {steps:.3g} integration steps in t_end = {t_end:g} s, the "
                                   f"limit is {MAX_STEPS:.0e} steps (the smallest step for this t_end is "
                                   f"{t_end / MAX_STEPS:.3g} s)")
     need = runs_at_once * memory_estimate(engine, samples, steps)

@@ -1,0 +1,186 @@
+"""A catalogue of hostile input: every refusal is one line naming what was wrong, exit 2, nothing written.
+
+Parameter files that are not TOML in every way a file can fail to be (binary, UTF-16, a folder, a
+symbolic link loop, a device, a pipe, huge, nested too deeply), values that parse but mean nothing
+(400-digit integers, lists as units, NaN, implausible magnitudes), options beyond the resource
+bounds, and output paths that cannot be used.
+"""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from exudyn_drive.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _file(tmp_path: Path, kind: str) -> Path:
+    """A hostile parameter file of the given kind."""
+    f = tmp_path / (f"{kind}.toml" if kind.isalnum() else "text.toml")
+    if kind == "binary":
+        f.write_bytes(b"\x7fELF\x02\x01\x01\x00" + bytes(range(256)))
+    elif kind == "utf16":
+        f.write_bytes("[gear]\nk_G = 2e9\n".encode("utf-16"))
+    elif kind == "folder":
+        f.mkdir()
+    elif kind == "loop":
+        (tmp_path / "a.toml").symlink_to(tmp_path / "b.toml")
+        (tmp_path / "b.toml").symlink_to(tmp_path / "a.toml")
+        f = tmp_path / "a.toml"
+    elif kind == "dangling":
+        f.symlink_to(tmp_path / "nowhere.toml")
+    elif kind == "fifo":
+        os.mkfifo(f)  # opening it would block for ever
+    elif kind == "huge":
+        f.write_text("# padding\n" * 200_000)
+    elif kind == "nul":
+        f.write_text("[gear]\nk_G = 2e9\x00\n")
+    elif kind == "nested":
+        f.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    elif kind == "digits5000":
+        f.write_text("[gear]\nk_G = 1" + "0" * 5000 + "\n")
+    else:
+        f.write_text(kind)
+    return f
+
+
+FILES = [  # (kind or file text, what the one line says)
+    ("binary", "not UTF-8 text"),
+    ("utf16", "UTF-16 text, expected UTF-8"),
+    ("folder", "is a folder, expected a TOML file"),
+    ("loop", "a symbolic link loop"),
+    ("dangling", "not found"),
+    ("fifo", "not a regular file"),
+    ("huge", "bytes, expected a TOML file below 1048576 bytes"),
+    ("nul", "contains NUL characters"),
+    ("nested", "not valid TOML (nested too deeply)"),
+    ("digits5000", "not valid TOML (Exceeds the limit (4300 digits)"),
+    ("[gear]\nk_G = 1" + "0" * 400 + "\n", "key 'gear.k_G' = (an integer of about 401 digits): expected a finite number"),
+    ('[gear]\nk_G = { value = 2e9, unit = ["N/m"] }\n', "key 'gear.k_G': unit = ['N/m'], expected a string"),
+    ('[gear]\nk_G = { value = 2e9, unit = 5 }\n', "key 'gear.k_G': unit = 5, expected a string"),
+    ('[gear]\nk_G = { value = 2e9, label = 3 }\n', "key 'gear.k_G': label = 3, expected a string"),
+    ('[gear]\nk_G = { value = 2e9, unit = "furlong" }\n', "key 'gear.k_G' = 2e+09 furlong: unknown unit 'furlong'"),
+    ("[gear]\nk_G = nan\n", "key 'gear.k_G' = nan: expected a finite number in N/m"),
+    ("[gear]\nk_G = -inf\n", "key 'gear.k_G' = -inf: expected a finite number in N/m"),
+    ('[gear]\nk_G = "2e9"\n', "key 'gear.k_G' = '2e9': expected a finite number"),
+    ("[gear]\nk_G = true\n", "key 'gear.k_G' = True: expected a finite number"),
+    ("[gear]\nk_G = 1979-05-27\n", "key 'gear.k_G' = datetime.date(1979, 5, 27): expected a finite number"),
+    ("[gear]\nk_G = [1, 2]\n", "key 'gear.k_G' = [1, 2]: expected a finite number"),
+    ("[gear]\nk_G = 1e300\n", "key 'gear.k_G' = 1e+300 N/m: implausible, more than 1e+06 times above"),
+    ("[stator]\nm_S = 1e-300\n", "key 'stator.m_S' = 1e-300 kg: implausible, more than 1e+06 times below"),
+    ("[rotor]\nnode_x = [0, 1e300]\n", "key 'rotor.node_x'"),
+    ("gear = 5\n", "key 'gear': expected a table of parameters, got 5"),
+    ('[gear]\n"k\\nG\\u001b[31m" = 1\n', "key 'gear.k\\nG\\x1b[31m': unknown parameter"),
+    ("[gear\n", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("kind, message", FILES, ids=[k[:24] for k, _ in FILES])
+def test_a_hostile_parameter_file_is_one_line_naming_the_problem(tmp_path, capsys, kind, message):
+    """Defect 5 (a binary or UTF-16 file, a folder, a symbolic link loop, a list as unit and a 400-digit
+    integer gave tracebacks) and more of the same kind."""
+    f = _file(tmp_path, kind)
+    for command in (["params"], ["modes", "--count", "1"]):
+        assert main(command + ["--params", str(f)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("exudyn-drive: error: ") and message in err[0], err
+        assert len(err[0]) < 400
+
+
+def test_a_utf8_file_with_a_byte_order_mark_is_read(tmp_path, capsys):
+    f = tmp_path / "bom.toml"
+    f.write_bytes("\ufeff[gear]\nk_G = 2.4e9\n".encode("utf-8"))
+    assert main(["params", "--params", str(f)]) == 0
+    assert "gear.k_G" in capsys.readouterr().out
+
+
+def test_a_hostile_file_gives_no_traceback_in_a_real_process(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "params", "--params", str(_file(tmp_path, "binary"))],
+                       capture_output=True, text=True, cwd=REPO)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+OPTIONS = [  # run options beyond the resource bounds, each named with its limit
+    (["--engine", "matrix", "--t-end", "999"], "options --t-end = 999 and --rate = 10000: about "),
+    (["--engine", "matrix", "--t-end", "100", "--rate", "2e5"], "option --rate = 200000: expected a positive output "
+                                                                  "rate in 1/s with at most 1e+07 samples"),
+    (["--engine", "matrix", "--solver", "implicit", "--t-end", "100", "--rate", "100", "--h", "1e-8"],
+     "option --h = 1e-08: 1e+10 integration steps in t_end = 100 s, the limit is 1e+07 steps"),
+    (["--h", "1e-10", "--rate", "1e6", "--t-end", "1e-4"], "option --h = 1e-10: below the smallest time step, the limit is 1e-09 s"),
+    (["--t-end", "nan"], "option --t-end = nan: expected a positive duration"),
+    (["--rate", "inf"], "option --rate = inf: expected a positive output rate"),
+]
+
+
+@pytest.mark.parametrize("options, message", OPTIONS, ids=[" ".join(o) for o, _ in OPTIONS])
+def test_run_refuses_work_beyond_the_resource_bounds_before_allocating(tmp_path, capsys, monkeypatch, options,
+                                                                       message):
+    """Defect 6: --t-end 999 asked for 28 GiB and died with MemoryError."""
+    monkeypatch.setenv("EXUDYN_DRIVE_MEMORY_LIMIT", "2G")  # the same limit on every machine
+    assert main(["run", *options, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and ("limit" in err[0] or "expected" in err[0]), err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_memory_limit_follows_the_machine_and_can_be_set(monkeypatch):
+    from exudyn_drive.studies.limits import memory_limit
+
+    monkeypatch.delenv("EXUDYN_DRIVE_MEMORY_LIMIT", raising=False)
+    limit, source = memory_limit()
+    assert limit > 0 and ("available" in source or "fixed" in source)
+    monkeypatch.setenv("EXUDYN_DRIVE_MEMORY_LIMIT", "1.5G")
+    assert memory_limit() == (1.5 * 2**30, "EXUDYN_DRIVE_MEMORY_LIMIT")
+
+
+@pytest.mark.parametrize("other, message", [
+    (["condensation", "--horizons", "999"], "options --t-end = 999 and --rate = 10000: about"),
+    (["bench", "--repeats", "1000000"], "option --repeats = 1000000: expected a positive number of repeats, at most 100"),
+    (["validate", "--t-end", "900"], "option --h (default 1e-05 s): 9e+07 integration steps in t_end = 900 s, the "
+                                     "limit is 1e+07 steps"),
+    (["validate", "--t-end", "900", "--rate", "1000", "--h", "1e-3"], "options --t-end = 900 and --rate = 1000: about"),
+])
+def test_every_command_has_its_bounds(tmp_path, capsys, monkeypatch, other, message):
+    monkeypatch.setenv("EXUDYN_DRIVE_MEMORY_LIMIT", "2G")
+    argv = other + (["--out", str(tmp_path / "o")] if other[0] != "bench" else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
+    """Defect 9: --out "" silently meant the current folder."""
+    r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "run", "--engine", "matrix", "--t-end", "0.001",
+                        "--out", ""], capture_output=True, text=True, cwd=tmp_path,
+                       env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert r.returncode == 2 and "argument --out: '': expected a folder name" in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda p: (p / "file").write_text("x") and p / "file" / "sub", "cannot create it (Not a directory)"),
+    (lambda p: (p / "l1").symlink_to(p / "l2") or (p / "l2").symlink_to(p / "l1") or p / "l1",
+     "cannot create it (File exists)"),
+    (lambda p: Path("/proc/exudyn-drive-test/out"), "cannot create it"),
+])
+def test_an_output_path_that_cannot_be_used_is_one_line(tmp_path, capsys, make, message):
+    """Defect 5: any OSError about the output folder is one line, exit 2."""
+    out = make(tmp_path)
+    assert main(["run", "--engine", "matrix", "--t-end", "0.001", "--no-figures", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_any_oserror_of_a_command_is_one_line_with_the_file_named(monkeypatch, capsys):
+    """Defect 5: an OSError nobody turned into an input error still ends in one line and status 2."""
+    import exudyn_drive.cli as cli
+
+    def io_failure(args):
+        raise PermissionError(13, "Permission denied", "/some/file.csv")
+
+    monkeypatch.setattr(cli, "cmd_params", io_failure)
+    assert cli.main(["params"]) == 2
+    assert capsys.readouterr().err.strip() == "exudyn-drive: error: /some/file.csv: Permission denied"
