@@ -107,8 +107,13 @@ def _assert_whole_or_nothing(out):
     """The folder holds a complete result (its manifest verifies, every file parses whole) or no result file."""
     from exudyn_drive.files import verify_output
 
+    from exudyn_drive.files.atomic import OutputError
+
     if not (out / "manifest.json").exists():
-        assert not (out / "sensors.csv").exists() and not (out / "summary.json").exists()
+        # killed before the manifest was moved in (it is moved last): whatever files were already moved
+        # are not a result; a reader refuses the folder
+        with pytest.raises(OutputError):
+            verify_output(out)
         return
     listed = verify_output(out)["files"]
     assert {"sensors.csv", "summary.json"} <= set(listed)
@@ -130,6 +135,7 @@ def test_killed_run_leaves_its_files_all_or_none(tmp_path):
         "the first staged file appeared": staged,
         "a figure is staged": lambda out: any(out.glob(".exudyn-drive-stage-*/figures/*.png")),
         "sensors.csv is in place": lambda out: (out / "sensors.csv").exists(),
+        "the manifest is in place": lambda out: (out / "manifest.json").exists(),
     }
     for k, (what, condition) in enumerate(moments.items()):
         out = tmp_path / f"k{k}"
@@ -141,7 +147,7 @@ def test_killed_run_leaves_its_files_all_or_none(tmp_path):
             p.send_signal(signal.SIGKILL)
             p.wait()
         _assert_whole_or_nothing(out)
-        if k == 2:  # in place means committed: every file of the result is there
+        if k == 3:  # the manifest in place means committed: every file of the result is there
             assert (out / "summary.json").exists() and len(list((out / "figures").glob("*.png"))) == 7
     # a later run into the folder removes what the killed run left (its staging folder, a temporary file),
     # and never a user's file, however it is named
@@ -184,4 +190,5 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
             assert summary["samples"] < 2001 and summary["message"]
     from exudyn_drive.files import is_own_name
 
-    assert not [f for f in os.listdir(out) if is_own_name(f)]  # no lock file, staging folder or temporary left
+    # no lock file, staging folder or temporary left (an interrupted first run leaves not even its folder)
+    assert not out.exists() or not [f for f in os.listdir(out) if is_own_name(f)]
