@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .cli_campbell import add_command as add_campbell_command
 from .cli_workbench import add_commands as add_workbench_commands
-from .cli_workbench import add_run_options, install_files, place_in_scratch
+from .cli_workbench import add_run_options, place_in_scratch, remove_scratch, run_files
 from .cli_workbench import run_options as workbench_options
 from .errors import DriveInputError
 from .parameters import load_parameters, parameter_table
@@ -129,9 +129,12 @@ def _run(args: argparse.Namespace, kw: dict) -> int:
     print(f"running the short circuit: engine {kw['engine']} ({solver}), {kw['mesh']} mesh, {what}, "
           f"t_end = {kw['t_end']} s ...", flush=True)
     kw = place_in_scratch(kw)
-    result = simulate(model, **kw)
-    paths = result.write(out, overwrite=True, figures=not args.no_figures)
-    paths += install_files(kw, out, args.params)
+    try:
+        result = simulate(model, **kw)
+        paths = result.write(out, overwrite=True, figures=not args.no_figures,
+                             extra_files=run_files(kw, args.params))
+    finally:
+        remove_scratch(kw)
     ev = result.event_summary()
     first = ev["first_mesh_opening_s"]
     print(f"done in {result.wall_time_s:.2f} s: first mesh opening "

@@ -8,7 +8,6 @@ import tempfile
 from pathlib import Path
 
 from .errors import DriveInputError
-from .files import atomic_path
 
 
 def add_run_options(sp: argparse.ArgumentParser) -> None:
@@ -71,35 +70,36 @@ def run_options(args: argparse.Namespace) -> tuple[dict, dict]:
 
 
 def place_in_scratch(kw: dict) -> dict:
-    """The files Exudyn writes during the run go to a scratch folder first (moved in by `install_files`)."""
+    """The files Exudyn writes during the run go to a scratch folder first (made part of the result by `run_files`)."""
     if "exudyn_sensor_dir" not in kw and "solution_file" not in kw:
         return kw
     scratch = Path(tempfile.mkdtemp(prefix="exudyn-drive-run-"))
     return {**kw, **{key: scratch / kw[key] for key in ("exudyn_sensor_dir", "solution_file") if key in kw}}
 
 
-def install_files(kw: dict, out: Path, params: Path | None) -> list[Path]:
-    """Move the files Exudyn wrote during the run (sensor files, solution file) into the run folder, each
-    through a temporary name; copy the parameter file beside them (``view`` rebuilds the model from it)."""
+def run_files(kw: dict, params: Path | None) -> list[tuple[Path, str]]:
+    """(source, name in the run folder) of the files Exudyn wrote during the run (sensor files, solution
+    file), and the parameter file beside the solution file (``view`` rebuilds the model from it); they
+    become part of the run's result (`RunResult.write`, extra_files)."""
     from .workbench import PARAMS_FILE
 
-    moves = []
+    files = []
     if "exudyn_sensor_dir" in kw:
-        src = Path(kw["exudyn_sensor_dir"])
-        moves += [(f, out / "exudyn_sensors" / f.name) for f in sorted(src.glob("*.txt"))]
+        files += [(f, f"exudyn_sensors/{f.name}") for f in sorted(Path(kw["exudyn_sensor_dir"]).glob("*.txt"))]
     if "solution_file" in kw and Path(kw["solution_file"]).exists():
-        moves.append((Path(kw["solution_file"]), out / Path(kw["solution_file"]).name))
-        if params is not None:
-            moves.append((Path(params), out / PARAMS_FILE))
-    written = []
-    for src, dest in moves:
-        with atomic_path(dest) as tmp:
-            shutil.copyfile(src, tmp)
-        written.append(dest)
+        files.append((Path(kw["solution_file"]), Path(kw["solution_file"]).name))
+        if params is not None:  # a copy: the result's files are moved, the user's file stays
+            copy = Path(kw["solution_file"]).parent / PARAMS_FILE
+            shutil.copyfile(params, copy)
+            files.append((copy, PARAMS_FILE))
+    return files
+
+
+def remove_scratch(kw: dict) -> None:
+    """Remove the scratch folder of `place_in_scratch` (whatever the run left in it)."""
     for key in ("exudyn_sensor_dir", "solution_file"):
         if key in kw:
             shutil.rmtree(Path(kw[key]).parent, ignore_errors=True)
-    return written
 
 
 def cmd_view(args: argparse.Namespace) -> int:

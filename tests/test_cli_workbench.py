@@ -18,8 +18,13 @@ def _cli(*args):
 
 def test_run_keeps_exudyns_sensor_files_and_solution_file_beside_sensors_csv(tmp_path):
     out = tmp_path / "run"
+    params = tmp_path / "mine.toml"  # the user's parameter file: copied into the run folder, kept where it is
+    params.write_text('[model]\ngyroscopic = true\n')
     assert main(["run", "--t-end", "0.005", "--no-figures", "--exudyn-sensors", "--solution-file", "--stator",
-                 "linear", "--set", "timeIntegration.newton.relativeTolerance=1e-9", "--out", str(out)]) == 0
+                 "linear", "--set", "timeIntegration.newton.relativeTolerance=1e-9", "--params", str(params),
+                 "--out", str(out)]) == 0
+    assert params.read_text() == '[model]\ngyroscopic = true\n'
+    assert (out / "manifest.json").exists() and "exudyn_sensors/bearing_B2_force.txt" in (out / "manifest.json").read_text()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["exudyn_build"]["stator"] == "linear" and summary["samples"] == 51
     # Exudyn's own sensor file: '#' header lines, then time and the bearing element's generalized forces
