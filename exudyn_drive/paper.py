@@ -109,10 +109,10 @@ def comparison_rows(default: DriveModel, paper_like: DriveModel, backlash: RunRe
                     "the oscillating torque (5 x steady, 90 Hz) opens the mesh in its first negative half-wave; "
                     "without it the mesh opens at 0.035 s; no torque data give 0.08 s here (docs/model.md sect. 12)"))
     r9 = _rms_ratio(backlash, linear, "gear_mesh_force")
-    r10 = _rms_ratio(backlash, linear, "silent_block_B_force")
-    p11 = abs(backlash.signal("ring_17_packet_torsion").values).max() / \
-        abs(linear.signal("ring_17_packet_torsion").values).max()
-    r12 = _rms_ratio(backlash, linear, "bearing_B2_radial_force")
+    r10 = _rms_ratio(backlash, linear, "silent_block_B_dynamic_force")
+    p11 = abs(backlash.signal("ring_17_packet_dynamic_torsion").values).max() / \
+        abs(linear.signal("ring_17_packet_dynamic_torsion").values).max()
+    r12 = _rms_ratio(backlash, linear, "bearing_B2_dynamic_radial_force")
     rows.append(Row("linear vs backlash: gear force differs much (Fig. 9)", "much",
                     f"RMS of the difference / RMS = {r9:.2f}", "reproduced" if r9 > 0.2 else "different"))
     rows.append(Row("linear vs backlash: silent block B differs much (Fig. 10)", "much",

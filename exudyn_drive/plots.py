@@ -18,10 +18,10 @@ if TYPE_CHECKING:
 
 PAPER_FIGURES = {
     "fig09_gear_mesh_force": ("gear_mesh_force", "Fig. 9: force transmitted by the gear mesh"),
-    "fig10_silent_block_B_force": ("silent_block_B_force", "Fig. 10: dynamic force transmitted by silent block B"),
-    "fig11_ring_17_packet_torsion": ("ring_17_packet_torsion",
+    "fig10_silent_block_B_force": ("silent_block_B_dynamic_force", "Fig. 10: dynamic force transmitted by silent block B"),
+    "fig11_ring_17_packet_torsion": ("ring_17_packet_dynamic_torsion",
                                      "Fig. 11: dynamic torsion of the ring 17 / packet coupling"),
-    "fig12_bearing_B2_radial_force": ("bearing_B2_radial_force", "Fig. 12: dynamic radial force of bearing B2"),
+    "fig12_bearing_B2_radial_force": ("bearing_B2_dynamic_radial_force", "Fig. 12: dynamic radial force of bearing B2"),
 }
 EXTRA_FIGURES = {
     "motor_torque": ("motor_torque", "Motor air-gap torque M(t), eq. (33)-(34)"),

@@ -13,7 +13,7 @@ from .files import write_atomic
 from .plots import PAPER_FIGURES
 from .results import RunResult
 
-PEAK_SIGNALS = ("gear_mesh_force", "silent_block_B_force", "ring_17_packet_torsion", "bearing_B2_radial_force",
+PEAK_SIGNALS = ("gear_mesh_force", "silent_block_B_dynamic_force", "ring_17_packet_dynamic_torsion", "bearing_B2_dynamic_radial_force",
                 "disc_clutch_torque", "claw_clutch_torque")
 
 

@@ -43,6 +43,6 @@ with open(args.out / "my_sensors.csv", "w", newline="") as f:  # units in the he
     for p, m in zip(mbs.GetSensorStoredData(mine["pinion"]), mbs.GetSensorStoredData(mine["mesh"])):
         w.writerow([p[0], p[2], p[3], m[1]])
 run.write(args.out / "run", overwrite=True, figures=False)  # and the project's own sensors.csv
-b2 = run.exudyn_signals["bearing_B2_radial_force"]           # the paper's quantities from Exudyn's sensors
+b2 = run.exudyn_signals["bearing_B2_dynamic_radial_force"]           # the paper's quantities from Exudyn's sensors
 print(f"peak bearing B2 radial force (dynamic) from Exudyn's sensors: {abs(b2).max() / 1e3:.1f} kN")
 print(f"wrote {args.out}/: my_sensors.csv, pinion_displacement.png, gear_mesh_spring_force.png, run/")

@@ -16,7 +16,7 @@ model = ed.DriveModel.build(params)
 run = ed.simulate(model, engine=args.engine, t_end=args.t_end)
 run.write(args.out / "run", overwrite=True)
 base = ed.simulate(ed.paper_case(), engine=args.engine, t_end=args.t_end)
-for name in ("gear_mesh_force", "silent_block_B_force", "bearing_B2_radial_force"):
+for name in ("gear_mesh_force", "silent_block_B_dynamic_force", "bearing_B2_dynamic_radial_force"):
     mine, default = abs(run.signal(name).values).max(), abs(base.signal(name).values).max()
     print(f"peak {name}: {mine:.4g} (yours) vs {default:.4g} (default) {run.signal(name).unit}")
 print(f"wrote {Path(my_file)} and {args.out}/run/ (sensors.csv, summary.json, figures/)")

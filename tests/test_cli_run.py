@@ -21,8 +21,8 @@ def test_run_writes_sensors_summary_and_figures(run_dir):
     header = rows[0]
     assert header[0] == "time [s]"
     assert all(h.endswith("]") and " [" in h for h in header)
-    assert {"gear_mesh_force [N]", "silent_block_B_force [N]", "ring_17_packet_torsion [rad]",
-            "bearing_B2_radial_force [N]", "creepage_28 [-]", "motor_torque [N m]", "mesh_regime [-]"} <= set(header)
+    assert {"gear_mesh_force [N]", "silent_block_B_dynamic_force [N]", "ring_17_packet_dynamic_torsion [rad]",
+            "bearing_B2_dynamic_radial_force [N]", "creepage_28 [-]", "motor_torque [N m]", "mesh_regime [-]"} <= set(header)
     assert len(rows) == 1 + 301 and all(len(r) == len(header) for r in rows)
     s = json.loads((run_dir / "summary.json").read_text())
     assert s["engine"] == "matrix" and s["mesh"] == "backlash"

@@ -25,10 +25,13 @@ def test_exudyn_sensors_equal_the_derived_signals(model, default_run, variant):
     coordinates, the torque load) equals the signal derived from the coordinate record to 1e-9 of its peak."""
     r = default_run if not variant else run_exudyn(model, t_end=T, **variant)
     assert r.complete, r.message
-    expected = {"gear_mesh_force", "silent_block_A_force", "silent_block_B_force", "silent_block_C_force",
-                "silent_block_B_force_x", "silent_block_B_force_y", "silent_block_B_force_z",
-                "ring_17_packet_torsion", "bearing_B1_radial_force", "bearing_B2_radial_force",
-                "disc_clutch_torque", "claw_clutch_torque", "creepage_28", "creepage_30", "motor_torque"}
+    expected = {"gear_mesh_force", "silent_block_A_dynamic_force", "silent_block_B_dynamic_force",
+                "silent_block_C_dynamic_force",
+                "silent_block_B_dynamic_force_x", "silent_block_B_dynamic_force_y", "silent_block_B_dynamic_force_z",
+                "ring_17_packet_dynamic_torsion", "bearing_B1_dynamic_radial_force", "bearing_B2_dynamic_radial_force",
+                "disc_clutch_torque", "claw_clutch_torque", "creepage_28", "creepage_30", "motor_torque",
+                "silent_block_A_total_force", "silent_block_B_total_force", "silent_block_C_total_force",
+                "ring_17_packet_total_torsion", "bearing_B1_total_radial_force", "bearing_B2_total_radial_force"}
     assert set(r.exudyn_signals) == expected
     for name, values in r.exudyn_signals.items():
         ref = r.signal(name).values

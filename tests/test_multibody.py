@@ -15,7 +15,7 @@ from exudyn_drive.multibody.solve import run_exudyn, static_residual  # noqa: E4
 from exudyn_drive.crosscheck.validate import linearization_checks  # noqa: E402
 from exudyn_drive.reference.run import run_matrix  # noqa: E402
 
-PAPER_SIGNALS = ("gear_mesh_force", "silent_block_B_force", "ring_17_packet_torsion", "bearing_B2_radial_force")
+PAPER_SIGNALS = ("gear_mesh_force", "silent_block_B_dynamic_force", "ring_17_packet_dynamic_torsion", "bearing_B2_dynamic_radial_force")
 
 
 

@@ -224,7 +224,7 @@ def test_condensed_backlash_run_finds_the_first_opening_and_returns_paper_coordi
     assert r.q.shape == (dofs.N_DOF, ref.t.size) and r.qd.shape == r.q.shape
     assert abs(r.info["first_mesh_opening_step_s"] - t_ref) < h  # within one step (measured 0.001 h)
     assert r.info["n_ode2"] == 188 - 84 + 24 and r.info["bodies"] == "craig_bampton"
-    for name in ("gear_mesh_force", "silent_block_B_force", "ring_17_packet_torsion", "bearing_B2_radial_force"):
+    for name in ("gear_mesh_force", "silent_block_B_dynamic_force", "ring_17_packet_dynamic_torsion", "bearing_B2_dynamic_radial_force"):
         a, f = r.signal(name).values, full.signal(name).values
         assert abs(np.abs(a).max() - np.abs(f).max()) < 5e-3 * np.abs(f).max()
     # an interior node, rebuilt by T: bending of rotor node 12 against the full model

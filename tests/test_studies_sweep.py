@@ -48,8 +48,8 @@ def _assert_same(rows_a, rows_b):
 
 def test_serial_rows_have_units_and_events(serial):
     row = serial.rows[0]
-    for col in ("speed [km/h]", "s0 [-]", "gear_mesh_force_peak [N]", "silent_block_B_force_peak [N]",
-                "bearing_B2_radial_force_peak [N]", "ring_17_packet_torsion_peak [rad]", "claw_clutch_torque_peak [N m]",
+    for col in ("speed [km/h]", "s0 [-]", "gear_mesh_force_peak [N]", "silent_block_B_dynamic_force_peak [N]",
+                "bearing_B2_dynamic_radial_force_peak [N]", "ring_17_packet_dynamic_torsion_peak [rad]", "claw_clutch_torque_peak [N m]",
                 "first_mesh_opening [s]", "impacts [-]", "back_flank_contacts [-]"):
         assert col in row
     assert all(r["complete [-]"] == 1 for r in serial.rows)

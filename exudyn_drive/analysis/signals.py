@@ -1,7 +1,10 @@
 """Derived signals (the paper's Fig. 9-12 quantities and more, docs/model.md sect. 12): one place, from coordinates and velocities, for every engine.
 
-Each signal is a named, unit-carrying time series. "Dynamic" means minus its value in the
-static state before the fault (the paper's Fig. 10-12 plot dynamic quantities).
+Each signal is a named, unit-carrying time series. A force named ``..._dynamic_...`` is minus its
+value in the static state before the fault (the paper's Fig. 10-12 plot dynamic quantities); its
+``..._total_...`` twin includes the static share (what a bearing or silent block carries). The gear
+mesh force and the clutch torques are totals. ``rotor_speed`` and ``wheelset_speed`` are absolute
+spins [rad/s]: the rolling value plus the deviation the coordinates describe.
 """
 from __future__ import annotations
 
@@ -12,6 +15,7 @@ import numpy as np
 from ..drive import dofs
 from ..drive.gear import BACK_FLANK, CONTACT, GAP
 from ..drive.model import DriveModel
+from ..drive.subsystems import operating_spins
 
 
 @dataclass(frozen=True)
@@ -44,24 +48,34 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
     out.append(Signal("mesh_deformation", "m", delta, "delta = c_G^T q, > 0 in traction contact"))
     regime = mesh.regime(delta) if backlash else np.full(delta.shape, CONTACT)
     out.append(Signal("mesh_regime", "-", regime.astype(float), f"{CONTACT} contact, {GAP} gap, {BACK_FLANK} back flank"))
-    # silent blocks: dynamic force on the stator's support, stator frame components
+    # silent blocks: force on the stator's support, stator frame components; dynamic = minus the static state
     for blk in ("A", "B", "C"):
         c = _coupling(model, f"silent_block_{blk}")
-        f = c.force(geom, q, qd) - c.force(geom, q_st, zero[:, :1])
-        comps = f[:3]
+        f_total = c.force(geom, q, qd)[:3]
+        comps = f_total - c.force(geom, q_st, zero[:, :1])[:3]
         if blk == "B":
             for axis, comp in zip("xyz", comps):
-                out.append(Signal(f"silent_block_B_force_{axis}", "N", comp, f"dynamic force of silent block B, {axis}_S"))
-        out.append(Signal(f"silent_block_{blk}_force", "N", np.linalg.norm(comps, axis=0),
+                out.append(Signal(f"silent_block_B_dynamic_force_{axis}", "N", comp,
+                                  f"dynamic force of silent block B, {axis}_S"))
+        out.append(Signal(f"silent_block_{blk}_dynamic_force", "N", np.linalg.norm(comps, axis=0),
                           f"magnitude of the dynamic force of silent block {blk}" + (", Fig. 10" if blk == "B" else "")))
+        out.append(Signal(f"silent_block_{blk}_total_force", "N", np.linalg.norm(f_total, axis=0),
+                          f"magnitude of the total force of silent block {blk} (static share included)"))
     bars = _coupling(model, "bars_17_6")
-    tors = bars.deformation_matrix(geom)[3] @ (q - q_st)
-    out.append(Signal("ring_17_packet_torsion", "rad", tors, "dynamic torsion phi_17 - phi_6 of the copper bars, Fig. 11"))
+    tors_total = bars.deformation_matrix(geom)[3] @ q
+    tors0 = bars.deformation_matrix(geom)[3] @ model.static_state
+    out.append(Signal("ring_17_packet_dynamic_torsion", "rad", tors_total - tors0,
+                      "dynamic torsion phi_17 - phi_6 of the copper bars, Fig. 11"))
+    out.append(Signal("ring_17_packet_total_torsion", "rad", tors_total,
+                      "total torsion phi_17 - phi_6 of the copper bars (static share included)"))
     for brg in ("B1", "B2"):
         c = _coupling(model, f"bearing_{brg}")
-        f = c.force(geom, q, qd) - c.force(geom, q_st, zero[:, :1])
-        out.append(Signal(f"bearing_{brg}_radial_force", "N", np.hypot(f[1], f[2]),
+        f_total = c.force(geom, q, qd)
+        f = f_total - c.force(geom, q_st, zero[:, :1])
+        out.append(Signal(f"bearing_{brg}_dynamic_radial_force", "N", np.hypot(f[1], f[2]),
                           f"dynamic radial force of bearing {brg}" + (", Fig. 12" if brg == "B2" else "")))
+        out.append(Signal(f"bearing_{brg}_total_radial_force", "N", np.hypot(f_total[1], f_total[2]),
+                          f"total radial force of bearing {brg} (static share included)"))
     for name in ("disc_clutch", "claw_clutch"):
         c = _coupling(model, name)
         out.append(Signal(f"{name}_torque", "N m", c.force(geom, q, qd)[3], f"torque transmitted by the {name.replace('_', ' ')}"))
@@ -69,7 +83,23 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
         s = dofs.node_start(ct.node)
         out.append(Signal(f"creepage_{ct.node}", "-", ct.creepage(qd[s:s + 6]), f"longitudinal creepage of wheel {ct.node}, eq. (19)"))
     out.append(Signal("motor_torque", "N m", model.torque(t), "air-gap torque M(t), eq. (33)-(34)"))
+    omega_R, omega_W = operating_spins(model.params)
+    for name, nodes, nominal in (("rotor_speed", dofs.BLOCKS[0].nodes, omega_R),
+                                 ("wheelset_speed", dofs.WHEELSET_NODES, omega_W)):
+        e = spin_mode(nodes)
+        J = e @ model.M @ e
+        out.append(Signal(name, "rad/s", nominal + (e @ model.M @ qd) / J,
+                          f"absolute spin: the rolling value {nominal:.4g} rad/s plus the angular-momentum-weighted "
+                          "mean of the nodes' spin deviations"))
     return out
+
+
+def spin_mode(nodes) -> np.ndarray:
+    """The unit rigid turn of ``nodes`` about their shaft axis (phi of each node = 1, all else 0)."""
+    e = np.zeros(dofs.N_DOF)
+    for n in nodes:
+        e[dofs.node_start(n) + (0 if n == 19 else 3)] = 1.0  # the gearbox wheel has phi_19 only
+    return e
 
 
 def mesh_events(t: np.ndarray, regime: np.ndarray) -> dict:

@@ -142,22 +142,28 @@ def add_paper_sensors(drive: ExudynDrive, file_dir: str | Path | None = None) ->
             return to_f(g)[:3] - f0[:3, None]
 
         if blk == "B":
-            out += [PaperSensor(f"silent_block_B_force_{ax}", "N", (s,), lambda v, k=k, dyn=dyn: dyn(v[0])[k])
+            out += [PaperSensor(f"silent_block_B_dynamic_force_{ax}", "N", (s,), lambda v, k=k, dyn=dyn: dyn(v[0])[k])
                     for k, ax in enumerate("xyz")]
-        out.append(PaperSensor(f"silent_block_{blk}_force", "N", (s,),
+        out.append(PaperSensor(f"silent_block_{blk}_dynamic_force", "N", (s,),
                                lambda v, dyn=dyn: np.linalg.norm(dyn(v[0]), axis=0)))
+        out.append(PaperSensor(f"silent_block_{blk}_total_force", "N", (s,),
+                               lambda v, to_f=to_f: np.linalg.norm(to_f(v[0])[:3], axis=0)))
     bars = coupling["bars_17_6"]
     cnodes, Dl = coupling_element_layout(model, drive.items.nodes, bars)
     recs = [_node_record(add, n, False) for n in cnodes]
     tors0 = float(bars.deformation_matrix(geom)[3] @ q_st)
-    out.append(PaperSensor("ring_17_packet_torsion", "rad", tuple(r for r, _ in recs),
+    out.append(PaperSensor("ring_17_packet_dynamic_torsion", "rad", tuple(r for r, _ in recs),
                            lambda v: Dl[3] @ np.vstack([x.T for x in v]) - tors0))
+    out.append(PaperSensor("ring_17_packet_total_torsion", "rad", tuple(r for r, _ in recs),
+                           lambda v: Dl[3] @ np.vstack([x.T for x in v])))
     for brg in ("B1", "B2"):
         c = coupling[f"bearing_{brg}"]
         s, to_f = _coupling_force(add, c)
         f0 = static_force(c)
-        out.append(PaperSensor(f"bearing_{brg}_radial_force", "N", (s,),
+        out.append(PaperSensor(f"bearing_{brg}_dynamic_radial_force", "N", (s,),
                                lambda v, to_f=to_f, f0=f0: np.hypot(*(to_f(v[0])[1:3] - f0[1:3, None]))))
+        out.append(PaperSensor(f"bearing_{brg}_total_radial_force", "N", (s,),
+                               lambda v, to_f=to_f: np.hypot(*to_f(v[0])[1:3])))
     for name in ("disc_clutch", "claw_clutch"):
         s, to_f = _coupling_force(add, coupling[name])
         out.append(PaperSensor(f"{name}_torque", "N m", (s,), lambda v, to_f=to_f: to_f(v[0])[3]))

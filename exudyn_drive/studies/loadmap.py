@@ -33,12 +33,12 @@ DEFAULT_S0 = tuple(float(x) for x in np.geomspace(*DEFAULT_S0_RANGE))
 # (signal, unit, title, is a total quantity: report the dynamic factor too)
 QUANTITIES = (
     ("gear_mesh_force", "N", "gear mesh force", True),
-    ("silent_block_A_force", "N", "dynamic force of silent block A", False),
-    ("silent_block_B_force", "N", "dynamic force of silent block B", False),
-    ("silent_block_C_force", "N", "dynamic force of silent block C", False),
-    ("bearing_B1_radial_force", "N", "dynamic radial force of bearing B1", False),
-    ("bearing_B2_radial_force", "N", "dynamic radial force of bearing B2", False),
-    ("ring_17_packet_torsion", "rad", "dynamic torsion ring 17 / packet", False),
+    ("silent_block_A_dynamic_force", "N", "dynamic force of silent block A", False),
+    ("silent_block_B_dynamic_force", "N", "dynamic force of silent block B", False),
+    ("silent_block_C_dynamic_force", "N", "dynamic force of silent block C", False),
+    ("bearing_B1_dynamic_radial_force", "N", "dynamic radial force of bearing B1", False),
+    ("bearing_B2_dynamic_radial_force", "N", "dynamic radial force of bearing B2", False),
+    ("ring_17_packet_dynamic_torsion", "rad", "dynamic torsion ring 17 / packet", False),
     ("disc_clutch_torque", "N m", "disc-clutch torque", True),
     ("claw_clutch_torque", "N m", "claw-clutch torque", True),
 )

@@ -1,0 +1,65 @@
+"""The derived signals' dynamic/total pairs and the absolute spins (analysis/signals.py)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exudyn_drive.analysis.signals import derived_signals, spin_mode
+from exudyn_drive.api import simulate
+from exudyn_drive.drive import dofs
+from exudyn_drive.drive.subsystems import operating_spins
+
+PAIRS = [(f"silent_block_{b}_dynamic_force", f"silent_block_{b}_total_force") for b in "ABC"] + \
+        [(f"bearing_{b}_dynamic_radial_force", f"bearing_{b}_total_radial_force") for b in ("B1", "B2")]
+
+
+@pytest.fixture(scope="module")
+def run(model):
+    return simulate(model, engine="matrix", t_end=0.02)
+
+
+def test_dynamic_parts_vanish_and_totals_carry_the_static_load_before_the_fault(model, run):
+    for dyn, tot in PAIRS:
+        assert abs(run.signal(dyn).values[0]) <= 1e-9 * abs(run.signal(dyn).values).max(), dyn
+        assert run.signal(tot).values[0] > 0.0, tot  # the steady torque loads every support
+    tors = run.signal("ring_17_packet_total_torsion").values
+    assert run.signal("ring_17_packet_dynamic_torsion").values[0] == pytest.approx(0.0, abs=1e-12)
+    # the steady torque enters at the packet (nodes 6-10), so the bars to the rings carry almost none of it
+    np.testing.assert_allclose(tors - run.signal("ring_17_packet_dynamic_torsion").values, tors[0],
+                               atol=1e-12 * np.abs(tors).max())
+
+
+def test_total_force_is_static_plus_dynamic_vector_so_its_magnitude_obeys_the_triangle_inequality(run):
+    # |f0 + df| lies between ||f0| - |df|| and |f0| + |df|: fails if a total were taken from q - q_static
+    for dyn, tot in PAIRS:
+        f0, df, f = run.signal(tot).values[0], run.signal(dyn).values, run.signal(tot).values
+        assert np.all(f <= f0 + df + 1e-9 * f0) and np.all(f >= np.abs(f0 - df) - 1e-9 * f0), tot
+        assert np.ptp(f) > 1e-3 * f0, tot  # and the fault moves it
+
+
+def test_rolling_mode_turns_rotor_and_wheelset_in_the_gear_ratio(model):
+    """A rigid extra turn of the whole train (the rolling mode: rotor turn r_G/r_P times the wheel side's, the
+    pure-rolling condition of the gear pair) leaves the mesh and every spring unloaded; the spins it gives
+    are then in the tooth ratio, rotor_speed / wheelset_speed = r_G / r_P = z_G / z_P."""
+    g = model.params.gear
+    wheel_side = spin_mode((19, *dofs.HOLLOW_NODES, *dofs.WHEELSET_NODES))
+    assert wheel_side[dofs.index("phi_19")] == 1.0 and wheel_side.sum() == 13
+    a = 2.5  # rad/s more at the wheel
+    mode = spin_mode(dofs.BLOCKS[0].nodes) * g.r_G / g.r_P + wheel_side
+    assert abs(model.mesh.c_G @ mode) < 1e-12 and np.linalg.norm(model.K @ mode) < 1e-6 * np.linalg.norm(model.K)
+    q = model.static_state[:, None]
+    sig = {s.name: s.values for s in derived_signals(model, np.zeros(1), q, a * mode[:, None])}
+    omega_R, omega_W = operating_spins(model.params)
+    assert sig["wheelset_speed"][0] == pytest.approx(omega_W + a, rel=1e-12)
+    assert sig["rotor_speed"][0] == pytest.approx(omega_R + a * g.r_G / g.r_P, rel=1e-12)
+    assert sig["rotor_speed"][0] / sig["wheelset_speed"][0] == pytest.approx(g.z_G / g.z_P, rel=1e-12)
+
+
+def test_spins_start_at_rolling_and_follow_the_fault(model, run):
+    # 200 km/h on the default wheel: omega_W = v / r, the rotor turns r_G / r_P = 81 / 23 times as fast
+    omega_R, omega_W = operating_spins(model.params)
+    assert omega_W == pytest.approx(model.params.operating_point.speed / model.params.wheel_rail.r)
+    rotor, wheel = run.signal("rotor_speed").values, run.signal("wheelset_speed").values
+    assert rotor[0] == pytest.approx(omega_R, rel=1e-12) and wheel[0] == pytest.approx(omega_W, rel=1e-12)
+    assert np.ptp(rotor) > 1e-3 * omega_R  # the short-circuit torque jerks the rotor
+    assert run.signal("rotor_speed").unit == "rad/s"
