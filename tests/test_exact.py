@@ -1,5 +1,4 @@
 """The exact propagator against closed forms, and its invariants on the full drive."""
-from dataclasses import replace
 
 import numpy as np
 import pytest

@@ -1,6 +1,5 @@
 """Modal analysis: undamped (37), damped (27), labels; checked against an independent state-space solve."""
 import numpy as np
-import pytest
 import scipy.linalg as sl
 
 from exudyn_drive.analysis.modes import damped_modes, label, lowest_oscillatory, modes_report, undamped_modes

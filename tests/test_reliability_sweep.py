@@ -5,7 +5,6 @@ s0 = 0.05 at 200 km/h, beyond the adhesion maximum s_max = 0.0141, test_creep.py
 propagator stops when the mesh deformation passes 1000 u_G (about 2.2 s in).
 """
 import json
-import os
 import time
 from pathlib import Path
 

@@ -7,7 +7,7 @@ import pytest
 from exudyn_drive.errors import DriveInputError
 from exudyn_drive.studies import cli_entry, options
 from exudyn_drive.studies.cases import SweepConfig
-from exudyn_drive.studies.loadmap import QUANTITIES, load_map, load_metrics, worst_cases
+from exudyn_drive.studies.loadmap import QUANTITIES, load_map, load_metrics
 from exudyn_drive.studies.store import read_csv
 
 

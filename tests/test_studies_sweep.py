@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from exudyn_drive.files import is_own_name
 from exudyn_drive.studies.cases import Case, SweepConfig, case_id, case_spec, grid
 from exudyn_drive.studies.loadmap import evaluate_load
 from exudyn_drive.studies.store import read_csv, write_case
@@ -129,7 +130,7 @@ def test_killed_process_resumes_without_loss(tmp_path):
     cases_dir = tmp_path / "cases"
 
     def written():  # finished case files, not the temporary file of a write in progress
-        return [p for p in cases_dir.glob("*.json") if not p.name.startswith(TMP_PREFIX)]
+        return [p for p in cases_dir.glob("*.json") if not is_own_name(p.name)]
 
     deadline = time.time() + 60
     try:

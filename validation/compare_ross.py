@@ -22,7 +22,6 @@ import os
 import sys
 import warnings
 
-import numpy as np
 
 from exudyn_drive.drive import subsystems
 from exudyn_drive.drive.dofs import PACKET_NODES

@@ -26,7 +26,6 @@ COLOURS: dict[str, tuple[float, float, float, float]] = {
     "bearings": (0.25, 0.25, 0.30, 1.0), "axle_boxes": (0.30, 0.30, 0.35, 1.0), "springs": (0.15, 0.15, 0.15, 1.0),
     "rails": (0.42, 0.30, 0.22, 1.0), "sleepers": (0.70, 0.66, 0.60, 1.0), "bogie_frame": (0.50, 0.50, 0.52, 1.0),
 }
-GEAR_MODULE = 0.010  # nominal module [m] that sets the numbers of teeth (not in the data)
 GROUND_ROW = 0  # pose-table row of the fixed parts; row n is paper node n (19: the gearbox wheel)
 
 
@@ -100,11 +99,10 @@ def build_meshes(model: DriveModel, colours: dict, tiles: int = 24) -> tuple[Mes
     g = p.gear
     r_bore_p = _section_radii(r_sec, len(rotor.nodes) - 1)
     width = r.pinion_mass / (rho * np.pi * (g.r_P ** 2 - r_bore_p ** 2))
-    z_p = max(8, int(round(2 * g.r_P / GEAR_MODULE)))
-    z_g = max(8, int(round(g.r_G / g.r_P * z_p)))
+    z_p, z_g = int(g.z_P), int(g.z_G)  # the data's tooth numbers
     to_wheel = pos[19] - pos[16]
     moving.append(gear(pos[16], ax_r, to_wheel, g.r_P, z_p, width, r_bore_p, col["gears"], 16, helix=g.beta))
-    r_h_out, r_h_in = 0.5 * hollow.shaft.sections[0].outer_diameter, 0.5 * hollow.shaft.sections[0].inner_diameter
+    r_h_out = 0.5 * hollow.shaft.sections[0].outer_diameter
     ax_h = (pos[25] - pos[21]) / np.linalg.norm(pos[25] - pos[21])
     moving.append(gear(pos[19], ax_h, -to_wheel, g.r_G, z_g, width, r_h_out, col["gears"], 19, helix=-g.beta,
                        gap_toward=True))
@@ -159,7 +157,8 @@ def build_meshes(model: DriveModel, colours: dict, tiles: int = 24) -> tuple[Mes
     e1g = to_wheel / np.linalg.norm(to_wheel)
     e2g = np.cross(ax_r, e1g)
     d_c = float(np.linalg.norm(to_wheel))
-    rp, rg = g.r_P + 2.5 * GEAR_MODULE, g.r_G + 2.5 * GEAR_MODULE
+    module = 2.0 * g.r_P / g.z_P  # [m], from the data's pitch radius and tooth number
+    rp, rg = g.r_P + 2.5 * module, g.r_G + 2.5 * module
     th = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
     hull = np.concatenate([np.c_[rp * np.cos(th), rp * np.sin(th)], np.c_[d_c + rg * np.cos(th), rg * np.sin(th)]])
     hull = _convex_hull(hull)

@@ -124,7 +124,7 @@ def add_paper_sensors(drive: ExudynDrive, file_dir: str | Path | None = None) ->
     """Sensors for the paper's quantities (gear mesh force, silent blocks, ring torsion, bearings, clutches,
     creepages, motor torque); names in ``drive.items.sensors``. Needs a new Assemble() afterwards."""
     add = _Adder(drive, None if file_dir is None else Path(file_dir))
-    model, eii, exu = drive.model, add.eii, add.exu
+    model, eii = drive.model, add.eii
     geom, q_st = model.geometry, model.static_state
     zero = np.zeros((dofs.N_DOF, 1))
     coupling = {c.name: c for c in model.couplings}
