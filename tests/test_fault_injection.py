@@ -93,15 +93,18 @@ def _mount_tmpfs(path: Path, size: str) -> bool:
 
 
 def test_a_tmpfs_too_small_for_two_results_keeps_the_first(tmp_path, capsys):
-    """Defect 1 on a real full disk (ENOSPC): a 24 KiB tmpfs holds one result (sensors.csv, summary.json,
-    manifest.json and the lock file while it runs) but not a second one staged beside it: the rerun is
-    refused in one line, the first result stays."""
+    """Defect 1 on a real full disk (ENOSPC): a tmpfs sized for one and a half results holds one result
+    (sensors.csv, summary.json, manifest.json and the lock file while it runs) but not a second one
+    staged beside it: the rerun is refused in one line, the first result stays."""
+    run = RUN[3:] + ["--no-figures", "--out"]  # in this process: ENOSPC needs no child
+    assert main(run + [str(tmp_path / "sized")]) == 0  # the size of one result, in 4 KiB pages
+    pages = sum(-(-p.stat().st_size // 4096) for p in (tmp_path / "sized").rglob("*") if p.is_file())
     mnt = tmp_path / "mnt"
-    if not _mount_tmpfs(mnt, "24k"):
+    if not _mount_tmpfs(mnt, f"{4 * (pages + pages // 2 + 1)}k"):
         pytest.skip("mounting a tmpfs needs root and mount(8); RLIMIT_FSIZE tests the same paths unprivileged")
     try:
         out = mnt / "r"
-        run = RUN[3:] + ["--no-figures", "--out", str(out)]  # in this process: ENOSPC needs no child
+        run = run + [str(out)]
         assert main(run) == 0
         before = _snapshot(out)
         capsys.readouterr()
