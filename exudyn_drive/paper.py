@@ -102,7 +102,7 @@ def comparison_rows(default: DriveModel, paper_like: DriveModel, backlash: RunRe
                     f"gear-force peak {100 * (peak80 / peak_full - 1):+.1f} %",
                     "reproduced" if same and abs(peak80 / peak_full - 1) < 0.01 else "different",
                     "error (39) of the linear model does not measure the gap dynamics: the modes that carry the "
-                    "mesh's free flight lie above m = 80; m = 100-120 reproduce the full model's events"))
+                    "mesh's free flight lie above m = 80; m = 120 keeps every back-flank contact, m = 160 every event"))
     first = backlash.event_summary()["first_mesh_opening_s"]
     rows.append(Row("first opening of the gear mesh", "about 0.08 s",
                     "none" if first is None else f"{first:.4f} s", "different",
