@@ -1,4 +1,5 @@
-"""Derived signals (the paper's Fig. 9-12 quantities and more, docs/model.md sect. 12): one place, from coordinates and velocities, for every engine.
+"""Derived signals (the paper's Fig. 9-12 quantities and more, docs/model.md sect. 12): one place,
+from coordinates and velocities, for every engine.
 
 Each signal is a named, unit-carrying time series. A force named ``..._dynamic_...`` is minus its
 value in the static state before the fault (the paper's Fig. 10-12 plot dynamic quantities); its
@@ -47,7 +48,8 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
     out.append(Signal("gear_mesh_force", "N", F, "mesh force F(delta) + b_G delta' (eq. 28), Fig. 9"))
     out.append(Signal("mesh_deformation", "m", delta, "delta = c_G^T q, > 0 in traction contact"))
     regime = mesh.regime(delta) if backlash else np.full(delta.shape, CONTACT)
-    out.append(Signal("mesh_regime", "-", regime.astype(float), f"{CONTACT} contact, {GAP} gap, {BACK_FLANK} back flank"))
+    out.append(Signal("mesh_regime", "-", regime.astype(float),
+                      f"{CONTACT} contact, {GAP} gap, {BACK_FLANK} back flank"))
     # silent blocks: force on the stator's support, stator frame components; dynamic = minus the static state
     for blk in ("A", "B", "C"):
         c = _coupling(model, f"silent_block_{blk}")
@@ -58,7 +60,8 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
                 out.append(Signal(f"silent_block_B_dynamic_force_{axis}", "N", comp,
                                   f"dynamic force of silent block B, {axis}_S"))
         out.append(Signal(f"silent_block_{blk}_dynamic_force", "N", np.linalg.norm(comps, axis=0),
-                          f"magnitude of the dynamic force of silent block {blk}" + (", Fig. 10" if blk == "B" else "")))
+                          f"magnitude of the dynamic force of silent block {blk}"
+                          + (", Fig. 10" if blk == "B" else "")))
         out.append(Signal(f"silent_block_{blk}_total_force", "N", np.linalg.norm(f_total, axis=0),
                           f"magnitude of the total force of silent block {blk} (static share included)"))
     bars = _coupling(model, "bars_17_6")
@@ -78,10 +81,12 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
                           f"total radial force of bearing {brg} (static share included)"))
     for name in ("disc_clutch", "claw_clutch"):
         c = _coupling(model, name)
-        out.append(Signal(f"{name}_torque", "N m", c.force(geom, q, qd)[3], f"torque transmitted by the {name.replace('_', ' ')}"))
+        out.append(Signal(f"{name}_torque", "N m", c.force(geom, q, qd)[3],
+                          f"torque transmitted by the {name.replace('_', ' ')}"))
     for ct in model.contacts:
         s = dofs.node_start(ct.node)
-        out.append(Signal(f"creepage_{ct.node}", "-", ct.creepage(qd[s:s + 6]), f"longitudinal creepage of wheel {ct.node}, eq. (19)"))
+        out.append(Signal(f"creepage_{ct.node}", "-", ct.creepage(qd[s:s + 6]),
+                          f"longitudinal creepage of wheel {ct.node}, eq. (19)"))
     out.append(Signal("motor_torque", "N m", model.torque(t), "air-gap torque M(t), eq. (33)-(34)"))
     omega_R, omega_W = operating_spins(model.params)
     for name, nodes, nominal in (("rotor_speed", dofs.BLOCKS[0].nodes, omega_R),
