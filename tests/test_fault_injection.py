@@ -58,9 +58,9 @@ def _one_error_line(r) -> str:
 
 
 def test_a_full_disk_leaves_the_previous_result_whole_and_says_so_in_one_line(previous, tmp_path):
-    """Defect 1. Files may not exceed 24 KiB: sensors.csv (11 kB) and summary.json fit, the first figure
-    (40 kB) does not; main left the new sensors.csv and summary.json beside the old figures (a mixed
-    result) and a traceback. Now --overwrite with another s0 is refused in one line (exit 2) and the
+    """A full disk by RLIMIT_FSIZE (files may not exceed 24 KiB): sensors.csv (11 kB) and summary.json
+    fit, the first figure (40 kB) does not; a writer without a transaction leaves the new sensors.csv
+    and summary.json beside the old figures (a mixed result) and a traceback. Now --overwrite with another s0 is refused in one line (exit 2) and the
     folder keeps the previous result, byte for byte."""
     out = tmp_path / "run"
     shutil.copytree(previous, out)
@@ -93,7 +93,7 @@ def _mount_tmpfs(path: Path, size: str) -> bool:
 
 
 def test_a_tmpfs_too_small_for_two_results_keeps_the_first(tmp_path, capsys):
-    """Defect 1 on a real full disk (ENOSPC): a tmpfs sized for one and a half results holds one result
+    """On a real full disk (ENOSPC): a tmpfs sized for one and a half results holds one result
     (sensors.csv, summary.json, manifest.json and the lock file while it runs) but not a second one
     staged beside it: the rerun is refused in one line, the first result stays."""
     run = RUN[3:] + ["--no-figures", "--out"]  # in this process: ENOSPC needs no child
@@ -155,7 +155,7 @@ def _wait_for(condition, proc, what, timeout=120.0):
 
 
 def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_completes(tmp_path, capsys):
-    """Defect 4: two runs into one folder at once; both reported success and one result was lost. Now the
+    """Guards against: two runs into one folder at once; both reported success and one result was lost. Now the
     second is refused in one line naming the first."""
     out = tmp_path / "shared"
     lock = out / ".exudyn-drive.lock"
@@ -199,7 +199,7 @@ def test_the_lock_of_a_killed_run_is_released(tmp_path):
 
 
 def test_cleaning_removes_only_the_temporaries_of_dead_processes_of_this_machine(tmp_path):
-    """Defect 4 (a run's clean-up deleted another's temporary files) and 9 (every .tmp-* was deleted)."""
+    """Guards against a run's clean-up deleting another's temporary files, and against deleting every .tmp-*."""
     from exudyn_drive.files import clean_dead_leftovers
     from exudyn_drive.files.names import host_id
 

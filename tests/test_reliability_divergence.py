@@ -1,7 +1,7 @@
 """Every engine stops a diverging run with ``complete`` False and the reason, and keeps its data.
 
 Reference values are closed forms (exponential growth of a 1-DOF oscillator, the energy of a
-circulatory system that no accounted force feeds) or the issue's reproductions.
+circulatory system that no accounted force feeds) or the reproductions of the defects.
 """
 import dataclasses
 import json
@@ -25,7 +25,7 @@ def _with(params, section: str, key: str, value: float):
 
 @pytest.mark.parametrize("section, key, value", [("gear", "k_G", 1e300), ("stator", "m_S", 1e-300)])
 def test_the_cli_refuses_a_meaningless_value_by_key_in_one_line(tmp_path, capsys, section, key, value):
-    """Defect 2: these passed validation and crashed the matrix engine (LinAlgError; NaN to integer)."""
+    """Guards against: these passed validation and crashed the matrix engine (LinAlgError; NaN to integer)."""
     f = tmp_path / "p.toml"
     f.write_text(f"[{section}]\n{key} = {value!r}\n")
     assert main(["run", "--engine", "matrix", "--t-end", "0.01", "--no-figures", "--params", str(f),
@@ -38,7 +38,7 @@ def test_the_cli_refuses_a_meaningless_value_by_key_in_one_line(tmp_path, capsys
 @pytest.mark.parametrize("solver", ["exact", "implicit"])
 @pytest.mark.parametrize("section, key, value", [("gear", "k_G", 1e300), ("stator", "m_S", 1e-300)])
 def test_the_matrix_engine_stops_on_degenerate_data_with_the_reason(params, tmp_path, solver, section, key, value):
-    """Defect 2 past the loader: an incomplete run with its reason, written like any other, never a crash."""
+    """Past the loader: an incomplete run with its reason, written like any other, never a crash."""
     from exudyn_drive.reference.run import run_matrix
 
     model = DriveModel.build(_with(params, section, key, value))
@@ -69,7 +69,7 @@ def test_flutter_growth_rate_is_the_closed_form():
 
 
 def test_the_implicit_solver_stops_when_energy_grows_beyond_the_work_of_the_forces():
-    """Defect 10 (no energy-growth criterion). The energy's envelope grows like e^(0.486 t) with no
+    """Guards against: no energy-growth criterion. The energy's envelope grows like e^(0.486 t) with no
     accounted work; the run stops at the first sample with E - E0 > 10 E0 (E0 = 0.5 J: y0 = (1, 0)), a
     few seconds in (ln 11 / 0.486 = 4.9 s for the envelope), not at 60 s, with every sample up to it."""
     tr = integrate_implicit(_circulatory(), t_end=60.0, h=1e-2, output_every=10)
@@ -103,7 +103,7 @@ def test_growth_that_the_damping_feeds_is_physics_and_is_not_stopped():
 
 
 def test_the_exudyn_engine_stops_when_energy_grows_beyond_the_work_of_the_forces(model):
-    """Defect 10 for Exudyn: a negative damper (-1e5 N m s/rad) on the gear wheel, an object the drive model
+    """For Exudyn: a negative damper (-1e5 N m s/rad) on the gear wheel, an object the drive model
     does not know, pumps energy in; the run stops (complete False, the reason) and keeps the samples up to then."""
     import exudyn.itemInterface as eii
 
@@ -121,7 +121,7 @@ def test_the_exudyn_engine_stops_when_energy_grows_beyond_the_work_of_the_forces
 
 
 def test_a_run_that_computes_nothing_is_not_complete(model):
-    """Defect 7: t_end below one output interval gave 1 sample, "complete": true."""
+    """Guards against: t_end below one output interval gave 1 sample, "complete": true."""
     from exudyn_drive.api import simulate
 
     r = simulate(model, engine="matrix", t_end=1e-5, output_step=1e-4)

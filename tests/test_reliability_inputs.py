@@ -80,8 +80,8 @@ FILES = [  # (kind or file text, what the one line says)
 
 @pytest.mark.parametrize("kind, message", FILES, ids=[k[:24] for k, _ in FILES])
 def test_a_hostile_parameter_file_is_one_line_naming_the_problem(tmp_path, capsys, kind, message):
-    """Defect 5 (a binary or UTF-16 file, a folder, a symbolic link loop, a list as unit and a 400-digit
-    integer gave tracebacks) and more of the same kind."""
+    """One line, not a traceback, for a binary or UTF-16 file, a folder, a symbolic link loop, a list as
+    unit, a 400-digit integer and more of the same kind."""
     f = _file(tmp_path, kind)
     for command in (["params"], ["modes", "--count", "1"]):
         assert main(command + ["--params", str(f)]) == 2
@@ -118,7 +118,7 @@ OPTIONS = [  # run options beyond the resource bounds, each named with its limit
 @pytest.mark.parametrize("options, message", OPTIONS, ids=[" ".join(o) for o, _ in OPTIONS])
 def test_run_refuses_work_beyond_the_resource_bounds_before_allocating(tmp_path, capsys, monkeypatch, options,
                                                                        message):
-    """Defect 6: --t-end 999 asked for 28 GiB and died with MemoryError."""
+    """Guards against: --t-end 999 asked for 28 GiB and died with MemoryError."""
     monkeypatch.setenv("EXUDYN_DRIVE_MEMORY_LIMIT", "2G")  # the same limit on every machine
     assert main(["run", *options, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -152,7 +152,7 @@ def test_every_command_has_its_bounds(tmp_path, capsys, monkeypatch, other, mess
 
 
 def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
-    """Defect 9: --out "" silently meant the current folder."""
+    """Guards against: --out "" silently meant the current folder."""
     r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "run", "--engine", "matrix", "--t-end", "0.001",
                         "--out", ""], capture_output=True, text=True, cwd=tmp_path,
                        env={**os.environ, "PYTHONPATH": str(REPO)})
@@ -167,7 +167,7 @@ def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
     (lambda p: Path("/proc/exudyn-drive-test/out"), "cannot create it"),
 ])
 def test_an_output_path_that_cannot_be_used_is_one_line(tmp_path, capsys, make, message):
-    """Defect 5: any OSError about the output folder is one line, exit 2."""
+    """Any OSError about the output folder is one line, exit 2."""
     out = make(tmp_path)
     assert main(["run", "--engine", "matrix", "--t-end", "0.001", "--no-figures", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -175,7 +175,7 @@ def test_an_output_path_that_cannot_be_used_is_one_line(tmp_path, capsys, make, 
 
 
 def test_any_oserror_of_a_command_is_one_line_with_the_file_named(monkeypatch, capsys):
-    """Defect 5: an OSError nobody turned into an input error still ends in one line and status 2."""
+    """An OSError nobody turned into an input error still ends in one line and status 2."""
     import exudyn_drive.cli as cli
 
     def io_failure(args):

@@ -40,7 +40,7 @@ def test_the_manifest_lists_every_file_and_detects_a_change(with_figures, tmp_pa
 
 
 def test_overwrite_replaces_exactly_the_previous_result(with_figures, tmp_path):
-    """Defect 9: --overwrite deleted every .tmp-* file under the folder, a user's included, and kept the
+    """Guards against: --overwrite deleted every .tmp-* file under the folder, a user's included, and kept the
     figures of an earlier run after --no-figures."""
     out = tmp_path / "run"
     shutil.copytree(with_figures, out)

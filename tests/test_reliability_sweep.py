@@ -26,7 +26,7 @@ def _case_files(out: Path) -> dict:
 
 
 def test_an_incomplete_case_is_stored_with_its_reason_shown_and_never_counted_finished(tmp_path, capsys):
-    """Defect 3: exit 0, no reason stored, and a rerun reused the diverged case as finished forever."""
+    """Guards against: exit 0, no reason stored, and a rerun reused the diverged case as finished forever."""
     out = tmp_path / "sw"
     assert main(DIVERGING + ["--out", str(out)]) == 1
     text = capsys.readouterr().out
@@ -44,7 +44,7 @@ def test_an_incomplete_case_is_stored_with_its_reason_shown_and_never_counted_fi
 
 
 def test_results_csv_has_its_header_when_every_case_fails(tmp_path, monkeypatch):
-    """Defect 3: results.csv was a lone newline when every case failed (pandas raised EmptyDataError)."""
+    """Guards against: results.csv was a lone newline when every case failed (pandas raised EmptyDataError)."""
     pd = pytest.importorskip("pandas")
     import exudyn_drive.studies.loadmap as loadmap
 
@@ -61,7 +61,7 @@ def test_results_csv_has_its_header_when_every_case_fails(tmp_path, monkeypatch)
 
 
 def test_an_edited_case_file_fails_its_checksum_and_is_computed_again(tmp_path):
-    """Defect 8: an edited case file was reused without an integrity check."""
+    """Guards against: an edited case file was reused without an integrity check."""
     cases = [Case(200.0, 0.005)]
     first = run_sweep(cases, FAST, evaluate_load, tmp_path, progress=False, log=None)
     cid, = first.computed
@@ -76,7 +76,7 @@ def test_an_edited_case_file_fails_its_checksum_and_is_computed_again(tmp_path):
 
 
 def test_a_change_of_the_default_data_is_a_new_case(tmp_path, monkeypatch):
-    """Defect 8: the key covered only the user's overrides; after an upgrade that changes the default data
+    """Guards against: the key covered only the user's overrides; after an upgrade that changes the default data
     the old cases were reused without notice."""
     import exudyn_drive.parameters.load as load
     from exudyn_drive.studies import cases as cases_module
@@ -102,7 +102,7 @@ def test_a_change_of_the_default_data_is_a_new_case(tmp_path, monkeypatch):
 
 
 def test_a_case_computed_by_other_code_is_computed_again_under_its_name(tmp_path, monkeypatch):
-    """Defect 8: the key did not know the code; now the description holds the code version (the file name
+    """Guards against: the key did not know the code; now the description holds the code version (the file name
     stays: the same case, recomputed into the same file)."""
     from exudyn_drive.studies import provenance
     from exudyn_drive.studies import sweep as sweep_module
@@ -155,7 +155,7 @@ def test_every_option_and_the_data_are_in_the_case_id():
      "the grid has 200000 cases, the limit is 100000"),
 ])
 def test_sweeps_have_the_resource_bounds_of_run(tmp_path, capsys, monkeypatch, argv, message):
-    """Defect 6: the sweeps lacked the limits of run; each refusal names the option and the limit."""
+    """Guards against: the sweeps lacked the limits of run; each refusal names the option and the limit."""
     monkeypatch.setenv("EXUDYN_DRIVE_MEMORY_LIMIT", "2G")
     assert main(argv + ["--no-progress", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

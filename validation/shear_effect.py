@@ -2,31 +2,25 @@
 
     python validation/shear_effect.py [--params FILE] [--count 20] [--markdown]
 
-Builds the drive twice, once as it is (Rayleigh elements) and once with every shaft section of
-the rotor, hollow shaft and wheelset switched to ``shear=True``, and lists the lowest undamped
+Builds the drive twice, with the data switch ``model.shear`` off (the paper's Rayleigh elements)
+and on (every shaft section of the rotor, hollow shaft and wheelset with ``shear=True``, the
+default data), and lists the lowest undamped
 eigenfrequencies of eq. (37) side by side, each Timoshenko mode paired with the Rayleigh mode of
 largest MAC (mass-weighted).  Nothing else changes (same data, same operating point).
 """
 from __future__ import annotations
 
 import argparse
-import functools
-from unittest import mock
 
 import numpy as np
 
 from exudyn_drive.analysis.modes import undamped_modes
-from exudyn_drive.drive import subsystems
 from exudyn_drive.drive.model import DriveModel
-from exudyn_drive.fe.beam import Section
 from exudyn_drive.parameters import load_parameters
 
 
-def build(params, shear: bool) -> DriveModel:
-    if not shear:
-        return DriveModel.build(params)
-    with mock.patch.object(subsystems, "Section", functools.partial(Section, shear=True)):
-        return DriveModel.build(params)
+def build(path: str | None, shear: bool) -> DriveModel:
+    return DriveModel.build(load_parameters(path, overrides={"model": {"shear": shear}}))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,8 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--count", type=int, default=20)
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args(argv)
-    params = load_parameters(args.params) if args.params else load_parameters()
-    ray, tim = build(params, False), build(params, True)
+    ray, tim = build(args.params, False), build(args.params, True)
     assert not any(s.shear for b in ray.bodies for s in b.shaft.sections)
     assert all(s.shear for b in tim.bodies for s in b.shaft.sections)
     mr, mt = undamped_modes(ray), undamped_modes(tim)

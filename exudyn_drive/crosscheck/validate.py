@@ -12,7 +12,7 @@
     the four paper signals within 0.5 %).
 (c) the inventory of the Exudyn model (items by type).
 
-Diagnostics (not checks): the issue's rigid-body variant (stator and rings as `ObjectRigidBody`)
+Diagnostics (not checks): the rigid-body variant (stator and rings as `ObjectRigidBody`)
 measured against the same reference; see `diagnostics` in the report.
 """
 from __future__ import annotations
@@ -168,7 +168,7 @@ def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float 
 
 
 def rigid_body_diagnostics(model: DriveModel, ref_lin, t_end: float, h: float, output_step: float) -> dict:
-    """The issue's ObjectRigidBody variants against the linear reference (geometric nonlinearity)."""
+    """The ObjectRigidBody variants against the linear reference (geometric nonlinearity)."""
     out = {"t_end": t_end}
     ref = simulate(model, "matrix", "linear", t_end, output_step, solver="exact")
     for label, kw in (("rings as ObjectRigidBody", {"rings": "rigid"}),
