@@ -15,6 +15,7 @@ import pytest
 exu = pytest.importorskip("exudyn")
 
 from exudyn_drive.analysis.modes import undamped_modes  # noqa: E402
+from exudyn_drive.drive.model import DriveModel  # noqa: E402
 from exudyn_drive.errors import DriveInputError  # noqa: E402
 from exudyn_drive.multibody.system import build_exudyn  # noqa: E402
 from exudyn_drive.multibody.display import screen_size  # noqa: E402
@@ -109,10 +110,19 @@ def test_gears_are_discs_of_the_pitch_radii_and_mesh(model, params):
         module = tip - r_pitch  # addendum = one module
         teeth = 2 * r_pitch / module
         assert teeth == pytest.approx(round(teeth), abs=1e-9)  # a whole number of teeth on the pitch circle
-        assert module == pytest.approx(0.01, rel=0.15)  # the nominal module
+        assert round(teeth) == (g.z_P if node == 16 else g.z_G)  # the data's tooth numbers (23, 81)
         assert root[1] < r_pitch < tip
     # the pitch circles touch: centre distance r_P + r_G (data: layout.point_19, to its 0.01 mm)
     assert np.linalg.norm(pos[19] - pos[16]) == pytest.approx(g.r_P + g.r_G, abs=2e-5)
+
+
+def test_gears_are_drawn_without_tooth_numbers_in_the_data():
+    from exudyn_drive.parameters import load_parameters
+
+    m = DriveModel.build(load_parameters(overrides={"gear": {"z_P": 0, "z_G": 0}}))  # 0 = not given
+    pts, anchors = _tagged(m, "gears")
+    radius, _ = _radius_about(pts[anchors == 16], m.geometry.positions[16], [1.0, 0.0, 0.0])
+    assert radius.max() - m.params.gear.r_P == pytest.approx(0.01, rel=0.15)  # a nominal module
 
 
 def test_wheels_stand_on_the_rails(model, params):

@@ -29,6 +29,17 @@ COLOURS: dict[str, tuple[float, float, float, float]] = {
 GROUND_ROW = 0  # pose-table row of the fixed parts; row n is paper node n (19: the gearbox wheel)
 
 
+NOMINAL_MODULE = 0.010  # [m] drawn when the data give no tooth numbers (z_P = z_G = 0)
+
+
+def tooth_numbers(g) -> tuple[int, int]:
+    """(z_P, z_G) to draw: the data's, or from a nominal module when the data give none."""
+    if g.z_P > 0 and g.z_G > 0:
+        return int(g.z_P), int(g.z_G)
+    z_p = max(8, int(round(2 * g.r_P / NOMINAL_MODULE)))
+    return z_p, max(8, int(round(g.r_G / g.r_P * z_p)))
+
+
 def disc_size(mass: float, polar_inertia: float, r_inner: float, density: float) -> tuple[float, float]:
     """(r_outer, width) of a steel disc on a bore r_inner with this mass and polar inertia.
 
@@ -99,7 +110,7 @@ def build_meshes(model: DriveModel, colours: dict, tiles: int = 24) -> tuple[Mes
     g = p.gear
     r_bore_p = _section_radii(r_sec, len(rotor.nodes) - 1)
     width = r.pinion_mass / (rho * np.pi * (g.r_P ** 2 - r_bore_p ** 2))
-    z_p, z_g = int(g.z_P), int(g.z_G)  # the data's tooth numbers
+    z_p, z_g = tooth_numbers(g)
     to_wheel = pos[19] - pos[16]
     moving.append(gear(pos[16], ax_r, to_wheel, g.r_P, z_p, width, r_bore_p, col["gears"], 16, helix=g.beta))
     r_h_out = 0.5 * hollow.shaft.sections[0].outer_diameter
@@ -157,7 +168,7 @@ def build_meshes(model: DriveModel, colours: dict, tiles: int = 24) -> tuple[Mes
     e1g = to_wheel / np.linalg.norm(to_wheel)
     e2g = np.cross(ax_r, e1g)
     d_c = float(np.linalg.norm(to_wheel))
-    module = 2.0 * g.r_P / g.z_P  # [m], from the data's pitch radius and tooth number
+    module = 2.0 * g.r_P / tooth_numbers(g)[0]  # [m], from the pitch radius and tooth number
     rp, rg = g.r_P + 2.5 * module, g.r_G + 2.5 * module
     th = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
     hull = np.concatenate([np.c_[rp * np.cos(th), rp * np.sin(th)], np.c_[d_c + rg * np.cos(th), rg * np.sin(th)]])
