@@ -180,6 +180,7 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
         assert "interrupted" in err and not (out / "sensors.csv").exists() and not (out / "summary.json").exists()
     else:  # 1: stopped early, what was computed is written; 0: a fast machine finished first
         assert p.returncode in (0, 1), (p.returncode, err[-500:])
+        assert (out / "sensors.csv").exists(), (p.returncode, err[-800:], sorted(os.listdir(out)) if out.exists() else None)
         lines = (out / "sensors.csv").read_text().splitlines()
         assert all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
         summary = json.loads((out / "summary.json").read_text())
