@@ -281,32 +281,32 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _interrupt_once(signum, frame) -> None:
-    """Ctrl-C: a KeyboardInterrupt once; any further SIGINT (a second Ctrl-C, one held back during the
-    final moves of the output, or delivered to another thread) is ignored, so it cannot kill the exit."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    raise KeyboardInterrupt
+def _exit_now(status: int) -> None:
+    """End the process with ``status`` at once. Python's own exit can turn a handled Ctrl-C into death
+    by SIGINT (status -2): measured in 3 of 10 runs interrupted while Exudyn builds the system
+    (CPython remembers a KeyboardInterrupt seen in code run through its C API as unhandled). The
+    files are complete by then, and the output lock goes with the process."""
+    import os
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    import threading
-
-    previous = None
-    if threading.current_thread() is threading.main_thread() and not args.debug:
-        previous = signal.signal(signal.SIGINT, _interrupt_once)
-    interrupted = False
     try:
         return args.func(args)
     except BrokenPipeError:  # output piped into head & co.
         return 0
     except KeyboardInterrupt:
-        interrupted = True
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # first thing: a further SIGINT must not kill the exit
         if args.debug:
             raise
         print("exudyn-drive: interrupted; files already in place are complete, nothing half-written was left",
               file=sys.stderr)
+        if argv is None:  # the program itself: leave with 130 now
+            _exit_now(130)
         return 130
     except DriveInputError as e:
         if args.debug:
@@ -325,9 +325,6 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print("exudyn-drive: error: out of memory; lower --t-end or --rate (or the number of cases)", file=sys.stderr)
         return 2
-    finally:
-        if previous is not None and not interrupted:  # an in-process caller gets its own handler back
-            signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":
