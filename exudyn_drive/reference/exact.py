@@ -37,9 +37,9 @@ import time as _time
 import numpy as np
 import scipy.linalg as sl
 
-from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent, mesh_regime
-from ..drive.ops import SCALAR
-from .hermite import HERMITE_SAMPLES_PY, marked, outside
+from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
+from . import cache
+from .hermite import HERMITE_SAMPLES_PY, marked, outside, regime_scalar
 from .leaf import LeafSolver
 from .system import PiecewiseLinearSystem
 from .trajectory import Trajectory
@@ -110,6 +110,15 @@ def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> flo
     return float(x)
 
 
+def _modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(omega^2, V, V^T K V) of the undamped modes of (K, M), V^T M V = I (read-only: they may be shared)."""
+    w2, V = sl.eigh(K, M)
+    Km = V.T @ K @ V
+    for a in (w2, V, Km):
+        a.setflags(write=False)
+    return w2, V, Km
+
+
 class ExactPropagator:
     """Propagates a `PiecewiseLinearSystem` exactly; output (and event grid) every h."""
 
@@ -118,8 +127,9 @@ class ExactPropagator:
             raise ValueError(f"output step h = {h}: expected a positive time step in s")
         self.system, self.h = system, float(h)
         t_init = _time.perf_counter()
+        self._modes_key = cache.digest(system.K, system.M)
         with _blas_limit():
-            w2, V = sl.eigh(system.K, system.M)
+            w2, V, self._Km = cache.cached("modes", self._modes_key, lambda: _modes(system.K, system.M))
         self.V = V
         self.omega = np.sqrt(np.clip(w2, 0.0, None))
         c_m = V.T @ system.c
@@ -145,6 +155,7 @@ class ExactPropagator:
         self.leaf = LeafSolver(K, beta_table(K), self._check, _hermite_root, system.u_G, self.base,
                                self.max_level)
         self._flows: dict[str, Flow] = {}
+        self._flow_keys: dict[str, bytes] = {}
         self.regimes_used: set[int] = set()
         self.window_level = {r: int(min(MAX_WINDOW_LEVEL, max(0, round(np.log2(WINDOW_SPAN[f] / self.h)))))
                              for r, f in FLOW_OF.items()}
@@ -155,8 +166,7 @@ class ExactPropagator:
     def _stiff_matrix(self) -> np.ndarray:
         """A of contact (b = 0) and back flank (b = 1): the back-flank load in the last column."""
         s = self.system
-        V, S, n = self.V, self.scale, self.n
-        Km = V.T @ s.K @ V
+        V, S, n, Km = self.V, self.scale, self.n, self._Km
         A = np.zeros((self.N, self.N))
         A[:n, n:2 * n] = np.diag(S)
         A[n:2 * n, :n] = -Km / S[None, :]
@@ -173,7 +183,9 @@ class ExactPropagator:
         key = FLOW_OF[r]
         if key not in self._flows:
             t0 = _time.perf_counter()
-            self._flows[key] = Flow(self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K)
+            args = (self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K)
+            self._flow_keys[key] = cache.digest(*args)
+            self._flows[key] = cache.cached("flow", self._flow_keys[key], lambda: Flow(*args))
             self.timing["matrices"] += _time.perf_counter() - t0
         self.regimes_used.add(r)
         return self._flows[key]
@@ -184,14 +196,14 @@ class ExactPropagator:
 
     # ---- regime logic ----
     def _check(self, r: int, d0: float, v0: float, d1: float, v1: float) -> tuple[bool, int]:
-        r1 = self.system.regime_of(d1)
+        u = self.system.u_G
+        r1 = regime_scalar(d1, u) if self.system.backlash else CONTACT
         if r1 != r:
             return True, r1
-        u = self.system.u_G
         for th in HERMITE_SAMPLES_PY:  # plain floats: this runs for every split interval
             dh = (2 * th**3 - 3 * th**2 + 1) * d0 + (th**3 - 2 * th**2 + th) * v0 + \
                 (-2 * th**3 + 3 * th**2) * d1 + (th**3 - th**2) * v1
-            if dh != dh or mesh_regime(dh, u, SCALAR) != r:  # NaN counts as outside
+            if dh != dh or regime_scalar(dh, u) != r:  # NaN counts as outside
                 return True, r1
         return False, r1
 
@@ -272,6 +284,10 @@ class ExactPropagator:
 
     def _physical_step(self, key: str) -> np.ndarray:
         """expm(A h) of a flow in the coordinates [y, y', z, 1, b]: T Phi T^-1, T^-1 from V^T M V = I."""
+        return cache.cached("physical_step", self._flow_keys[key] + self._modes_key,
+                            lambda: self._compute_physical_step(key))
+
+    def _compute_physical_step(self, key: str) -> np.ndarray:
         P, n, V = self._flows[key].matrix(0), self.n, self.V
         VtM = V.T @ self.system.M
         Q = np.empty_like(P)
@@ -282,6 +298,7 @@ class ExactPropagator:
         out[:, :n] = Q[:, :n] @ (self.scale[:, None] * VtM)
         out[:, n:2 * n] = Q[:, n:2 * n] @ VtM
         out[:, 2 * n:] = Q[:, 2 * n:]
+        out.setflags(write=False)
         return out
 
     def _fill(self, windows: list, nt: int) -> np.ndarray:

@@ -16,11 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..drive.excitation import ShortCircuitTorque
-from ..drive.gear import (BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_correction_potential,
-                          mesh_regime)
+from ..drive.gear import BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_correction_potential
 from ..drive.model import DriveModel, static_state
-from ..drive.ops import SCALAR
 from ..errors import DriveInputError
+from .hermite import regime_scalar
 
 MESH_MODELS = ("backlash", "linear")
 
@@ -73,7 +72,7 @@ class PiecewiseLinearSystem:
         return self.M.shape[0]
 
     def regime_of(self, delta: float) -> int:
-        return int(mesh_regime(delta, self.u_G, SCALAR)) if self.backlash else CONTACT
+        return regime_scalar(float(delta), self.u_G) if self.backlash else CONTACT
 
     def regime_matrices(self, regime: int) -> tuple[np.ndarray, np.ndarray]:
         """(K_r, f_r): the stiffness and constant load of one mesh regime."""

@@ -188,11 +188,14 @@ def parameters_of(overrides: dict | None):
 
 
 def model_of(spec: dict):
-    """The `DriveModel` at the case's operating point (and fault phase for a load case)."""
-    from ..drive.model import DriveModel
+    """The `DriveModel` at the case's operating point (and fault phase for a load case).
 
-    kw = {"phase": spec["phase"]} if "phase" in spec else {}
-    return DriveModel.build(parameters_of(spec["overrides"]), s0=spec["s0"], speed=spec["speed_kmh"] / 3.6, **kw)
+    Made from the parts of the earlier cases of the process on the same parameter set that do not
+    depend on the operating point (`shared.drive_at`), unless sharing is off.
+    """
+    from .shared import drive_at
+
+    return drive_at(spec["overrides"], spec["s0"], spec["speed_kmh"] / 3.6, spec.get("phase"))
 
 
 def load_overrides(path: str | Path | None) -> tuple[dict | None, str]:

@@ -23,6 +23,7 @@ from ..errors import DriveInputError
 from ..files import output_lock, save_figure_atomic
 from .cases import Case, SweepConfig, check_case, grid, model_of, parameters_of
 from .mapplot import adhesion_maximum_curve, grid_of, heatmap, pyplot
+from .shared import sharing
 from .store import write_csv
 from .sweep import SweepReport, run_sweep
 
@@ -103,7 +104,14 @@ def evaluate_load(spec: dict) -> dict:
     return load_metrics(simulate_case(spec), spec)
 
 
+def evaluate_load_unshared(spec: dict) -> dict:
+    """`evaluate_load` with nothing shared between cases (`shared.sharing`): every case set up from scratch."""
+    with sharing(False):
+        return evaluate_load(spec)
+
+
 evaluate_load.columns = LOAD_COLUMNS  # results.csv's header, also when no case has a row
+evaluate_load_unshared.columns = LOAD_COLUMNS
 
 
 def worst_cases(rows: list[dict]) -> list[dict]:
