@@ -43,7 +43,7 @@ REFERENCE = {  # case -> the exact-propagator case it is compared with
     "exudyn_full_accurate": "exact_full_100khz",
     "exudyn_full_python_mesh": "exact_full_100khz", "exudyn_full_dense": "exact_full_100khz",
     "exudyn_full_linear": "exact_full_100khz", "exudyn_m80": "exact_m80",
-    "sweep_400_1_worker": "exact_m80", "sweep_400_2_workers": "exact_m80",
+    "sweep_400_1_worker": "exact_m80", "sweep_400_2_workers": "exact_m80", "sweep_400_2_workers_unshared": "exact_m80",
     **{f"scipy_{m}_1e-{round(-np.log10(r))}": "exact_full_10khz" for m, r in SCIPY_RUNS},
 }
 ERROR_AGAINST = {  # case -> the exact solution its error is measured against (same mesh model)
@@ -151,6 +151,7 @@ def sweep_cases(quick: bool) -> dict[str, Callable[[], object]]:
     for workers in (1, 2):
         key = f"sweep_400_{workers}_worker{'s' if workers > 1 else ''}"
         out[key] = (lambda w=workers: 400.0 / sweep_throughput(n, w))
+    out["sweep_400_2_workers_unshared"] = lambda: 400.0 / sweep_throughput(n, 2, shared=False)  # the set-up per case
     return out
 
 

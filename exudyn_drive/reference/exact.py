@@ -152,7 +152,8 @@ class ExactPropagator:
         self.base = base_level(norm, self.h)
         self.max_level = max(MAX_LEVEL, self.base)
         K = taylor_terms(norm * self.h / 2.0**self.base)
-        self.leaf = LeafSolver(K, beta_table(K), self._check, _hermite_root, system.u_G, self.base,
+        beta = cache.cached("beta_table", cache.digest(K), lambda: beta_table(K))
+        self.leaf = LeafSolver(K, beta, self._check, _hermite_root, system.u_G, self.base,
                                self.max_level)
         self._flows: dict[str, Flow] = {}
         self._flow_keys: dict[str, bytes] = {}
@@ -260,8 +261,8 @@ class ExactPropagator:
         Rd, RH = self.flow(r).scan_rows(self.window_level[r], self.h, self.ell, self.ell_dot)
         d = Rd[:M + 1] @ Z
         if self.system.backlash:
-            H = (RH[:7 * M] @ Z).reshape(M, 7).T
-            bad = outside(r, d[1:], self.system.u_G) | outside(r, H, self.system.u_G).any(axis=0)
+            u = self.system.u_G
+            bad = outside(r, d[1:], u) | outside(r, RH[:7 * M] @ Z, u).reshape(M, 7).any(axis=1)
         else:
             bad = ~np.isfinite(d[1:])
         first = int(np.argmax(bad)) + 1 if bad.any() else 0

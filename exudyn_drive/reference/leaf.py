@@ -24,7 +24,20 @@ from typing import Callable
 import numpy as np
 
 from ..drive.gear import CONTACT, GAP, MeshEvent
+from . import cache
 from .hermite import marked
+
+
+def _tables(K: int) -> tuple[np.ndarray, ...]:
+    """Binomial coefficients and exponent tables of the Taylor shift and the gap-spring term (read-only)."""
+    i = np.arange(K)
+    binom = np.array([[comb(int(a), int(b)) if a >= b else 0 for a in i] for b in i], dtype=float)
+    shift_pow = np.maximum(i[None, :] - i[:, None], 0)  # exponent i - j of the Taylor shift
+    conv_pow = i[:, None] + i[None, :] + 1  # exponent k + j + 1 of the gap-spring term
+    out = (binom, shift_pow, conv_pow, conv_pow.ravel())
+    for a in out:
+        a.setflags(write=False)
+    return out
 
 
 class Piece:
@@ -54,11 +67,8 @@ class LeafSolver:
                  base: int, max_level: int):
         self.K, self.beta, self.check, self.hermite_root = K, beta, check, hermite_root
         self.u_G, self.base, self.max_level = u_G, base, max_level
-        i = np.arange(K)
-        self.binom = np.array([[comb(int(a), int(b)) if a >= b else 0 for a in i] for b in i], dtype=float)
-        self.shift_pow = np.maximum(i[None, :] - i[:, None], 0)  # exponent i - j of the Taylor shift
-        self.conv_pow = i[:, None] + i[None, :] + 1  # exponent k + j + 1 of the gap-spring term
-        self.conv_index = self.conv_pow.ravel()
+        self.binom, self.shift_pow, self.conv_pow, self.conv_index = cache.cached(
+            "leaf_tables", cache.digest(K), lambda: _tables(K))
 
     def shift(self, c: np.ndarray, a: float) -> np.ndarray:
         """Coefficients about x = a of the polynomial with coefficients c about 0."""

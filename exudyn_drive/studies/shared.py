@@ -13,7 +13,6 @@ itself, bit for bit; ``sharing(False)`` turns all of it off (the benchmark's uns
 """
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import replace
@@ -46,24 +45,25 @@ class _FixedDeformation:
 
 
 @lru_cache(maxsize=8)
-def _base(overrides_json: str):
-    """The drive at the data's operating point, its shared matrices computed, its couplings' D fixed."""
-    from ..drive.model import DriveModel
-    from .cases import parameters_of
+def _base(params):
+    """The drive at the data's operating point, its shared matrices computed, its couplings' D fixed.
 
-    base = DriveModel.build(parameters_of(json.loads(overrides_json)))
+    Keyed by the parameter set itself (a frozen dataclass: equal sets share, any other value is
+    another drive), not by the file it came from."""
+    from ..drive.model import DriveModel
+
+    base = DriveModel.build(params)
     for c in base.couplings:  # D of every coupling: the derived signals ask for it case after case
         object.__setattr__(c, "deformation_matrix", _FixedDeformation(c, base.geometry))
     return base, {name: _frozen(getattr(base, name)) for name in SHARED}
 
 
 @lru_cache(maxsize=64)
-def _at_speed(overrides_json: str, speed: float):
+def _at_speed(params, speed: float):
     """The drive at a speed (data's s0): the bodies with their spins and Omega G."""
     from ..drive.model import DriveModel
-    from .cases import parameters_of
 
-    model = DriveModel.build(parameters_of(json.loads(overrides_json)), speed=speed)
+    model = DriveModel.build(params, speed=speed)
     return model, {name: _frozen(getattr(model, name)) for name in SPEED_SHARED}
 
 
@@ -81,13 +81,12 @@ def drive_at(overrides: dict | None, s0: float, speed: float, phase=None):
     from ..drive.model import DriveModel
     from .cases import parameters_of
 
-    params = parameters_of(overrides)
+    params, s0, speed = parameters_of(overrides), float(s0), float(speed)
     ad = params.adhesion
     if not cache.ENABLED or not (0.0 < s0 <= ad.creepage_max and ad.speed_min <= speed <= ad.speed_max):
         return DriveModel.build(params, s0=s0, speed=speed, phase=phase)  # (its error for a point outside)
-    key = json.dumps(overrides or {}, sort_keys=True)
-    base, matrices = _base(key)
-    at_speed, speed_matrices = _at_speed(key, float(speed))
+    base, matrices = _base(params)
+    at_speed, speed_matrices = _at_speed(params, float(speed))
     op = params.operating_point
     if s0 != op.s0 or speed != op.speed:
         params = replace(params, operating_point=replace(op, s0=s0, speed=speed))

@@ -9,7 +9,7 @@ import time
 from ..errors import DriveInputError
 from .cases import Case, SweepConfig, grid
 from .executors import process_pool, single_threaded_children
-from .loadmap import evaluate_load
+from .loadmap import evaluate_load, evaluate_load_unshared
 from .sweep import run_sweep
 
 BENCH_SPEEDS_KMH = (40.0, 80.0, 120.0, 160.0, 200.0)
@@ -26,7 +26,7 @@ def benchmark_cases(n_cases: int) -> list[Case]:
 
 
 def sweep_throughput(n_cases: int, workers: int, modes: int | None = 80, t_end: float = 0.2,
-                     include_startup: bool = True, details: bool = False) -> float | dict:
+                     include_startup: bool = True, details: bool = False, shared: bool = True) -> float | dict:
     """Cases per second of a load sweep (condensed model, exact solver, backlash mesh).
 
     Always through a `ProcessPoolExecutor` of ``workers`` processes (also for 1), so 1 against 2
@@ -34,7 +34,8 @@ def sweep_throughput(n_cases: int, workers: int, modes: int | None = 80, t_end: 
     processes, importing numpy/scipy/the package) as a user sees it; False starts and warms the
     pool first. Files go to a temporary folder that is removed. ``details=True`` returns a dict
     (cases_per_s, wall_s, n_cases, workers, mean case time, the worker processes that computed
-    the cases) instead of the number.
+    the cases) instead of the number. ``shared=False``: every case set up from scratch
+    (`loadmap.evaluate_load_unshared`), as sweeps did before the set-up was shared (`shared`).
     """
     if n_cases < 1:
         raise DriveInputError(f"n_cases = {n_cases}: expected a positive number of cases")
@@ -46,7 +47,8 @@ def sweep_throughput(n_cases: int, workers: int, modes: int | None = 80, t_end: 
             if not include_startup:
                 list(ex.map(_warm_up_sleep, range(workers)))
                 t0 = time.perf_counter()
-            rep = run_sweep(cases, config, evaluate_load, tmp, executor=ex, progress=False, log=None)
+            rep = run_sweep(cases, config, evaluate_load if shared else evaluate_load_unshared, tmp, executor=ex,
+                            progress=False, log=None)
             wall = time.perf_counter() - t0
     if rep.failed:
         raise RuntimeError(f"benchmark sweep: {len(rep.failed)} cases failed, e.g. {next(iter(rep.failed.values()))}")
@@ -54,7 +56,7 @@ def sweep_throughput(n_cases: int, workers: int, modes: int | None = 80, t_end: 
     if not details:
         return rate
     return {"cases_per_s": rate, "wall_s": wall, "n_cases": n_cases, "workers": workers, "modes": modes,
-            "t_end_s": t_end, "include_startup": include_startup,
+            "shared": shared, "t_end_s": t_end, "include_startup": include_startup,
             "mean_case_s": sum(rep.case_times.values()) / max(1, len(rep.case_times)),
             "case_s": dict(rep.case_times), "worker_pids": sorted(set(rep.case_pids.values()))}
 
