@@ -68,7 +68,7 @@ def test_bench_has_its_sweep_rows():
     """The benchmark finds the sweep throughput helper (it drops the rows silently when the import fails)."""
     from exudyn_drive.bench import sweep_cases
 
-    assert set(sweep_cases(quick=True)) == {"sweep_400_1_worker", "sweep_400_2_workers"}
+    assert set(sweep_cases(quick=True)) == {"sweep_400_1_worker", "sweep_400_2_workers", "sweep_400_2_workers_unshared"}
 
 
 class _Stop(Exception):

@@ -30,6 +30,9 @@ MATRICES = [n for n, v in vars(DriveModel).items() if isinstance(v, functools.ca
 POINTS = [(0.003, 40 / 3.6, None), (0.02, 160 / 3.6, 0.3), (0.01, 40 / 3.6, "continuous"), (0.04, 200 / 3.6, None)]
 
 
+DEFAULT = parameters_of(None)
+
+
 @pytest.fixture(autouse=True)
 def fresh_caches():
     shared.clear()
@@ -47,23 +50,23 @@ def _assert_same_drive(a: DriveModel, b: DriveModel) -> None:
 @pytest.mark.parametrize("overrides", [None, {"model": {"gyroscopic": False}}, {"gear": {"k_G": 2.0e9}}])
 def test_a_shared_drive_is_the_drive_built_from_scratch(overrides):
     for s0, speed, phase in POINTS:  # later points reuse what the first built
-        a = shared.drive_at(overrides, s0, speed, phase)
+        a = shared.drive_at(parameters_of(overrides), s0, speed, phase)
         b = DriveModel.build(parameters_of(overrides), s0=s0, speed=speed, phase=phase)
         _assert_same_drive(a, b)
 
 
 def test_shared_matrices_cannot_be_changed_in_place():
-    a = shared.drive_at(None, 0.005, 200 / 3.6)
+    a = shared.drive_at(DEFAULT, 0.005, 200 / 3.6)
     with pytest.raises(ValueError):
         a.M[0, 0] = 1.0
-    b = shared.drive_at(None, 0.01, 120 / 3.6)
+    b = shared.drive_at(DEFAULT, 0.01, 120 / 3.6)
     assert b.M is a.M  # shared, not copied: what a case writes would reach every later one
     assert not np.shares_memory(a.B, b.B)  # the creep damping is the case's own
 
 
 def test_a_point_outside_the_adhesion_data_fails_as_without_sharing():
     with pytest.raises(ValueError) as shared_err:
-        shared.drive_at(None, 0.7, 100 / 3.6)
+        shared.drive_at(DEFAULT, 0.7, 100 / 3.6)
     with pytest.raises(ValueError) as own_err:
         DriveModel.build(parameters_of(None), s0=0.7, speed=100 / 3.6)
     assert str(shared_err.value) == str(own_err.value)
@@ -93,8 +96,8 @@ def test_shared_and_unshared_stability_cases_agree():
 
 def test_a_phase_sweep_reuses_the_transition_matrices_and_its_result():
     """Only the fault phase differs: the regime matrices are the same, their flows are computed once."""
-    model_a = shared.drive_at(None, 0.005, 200 / 3.6, 0.0)
-    model_b = shared.drive_at(None, 0.005, 200 / 3.6, 1.2)
+    model_a = shared.drive_at(DEFAULT, 0.005, 200 / 3.6, 0.0)
+    model_b = shared.drive_at(DEFAULT, 0.005, 200 / 3.6, 1.2)
     sys_a, sys_b = build_system(model_a, "backlash", 60), build_system(model_b, "backlash", 60)
     pa = ExactPropagator(sys_a, 1e-4)
     pa.run(0.02)
@@ -111,8 +114,8 @@ def test_a_phase_sweep_reuses_the_transition_matrices_and_its_result():
 
 def test_a_system_with_other_damping_gets_its_own_flows():
     """Speed and creepage change the creep damping: nothing of the transition matrices may be reused."""
-    pa = ExactPropagator(build_system(shared.drive_at(None, 0.005, 200 / 3.6), "backlash", 40), 1e-4)
-    pb = ExactPropagator(build_system(shared.drive_at(None, 0.006, 200 / 3.6), "backlash", 40), 1e-4)
+    pa = ExactPropagator(build_system(shared.drive_at(DEFAULT, 0.005, 200 / 3.6), "backlash", 40), 1e-4)
+    pb = ExactPropagator(build_system(shared.drive_at(DEFAULT, 0.006, 200 / 3.6), "backlash", 40), 1e-4)
     assert pa.flow(CONTACT) is not pb.flow(CONTACT)
     assert not np.array_equal(pa.flow(CONTACT).matrix(0), pb.flow(CONTACT).matrix(0))
 

@@ -195,7 +195,7 @@ def model_of(spec: dict):
     """
     from .shared import drive_at
 
-    return drive_at(spec["overrides"], spec["s0"], spec["speed_kmh"] / 3.6, spec.get("phase"))
+    return drive_at(parameters_of(spec["overrides"]), spec["s0"], spec["speed_kmh"] / 3.6, spec.get("phase"))
 
 
 def load_overrides(path: str | Path | None) -> tuple[dict | None, str]:

@@ -67,8 +67,8 @@ def _at_speed(params, speed: float):
     return model, {name: _frozen(getattr(model, name)) for name in SPEED_SHARED}
 
 
-def drive_at(overrides: dict | None, s0: float, speed: float, phase=None):
-    """The `DriveModel` of the parameter set ``overrides`` at (s0, speed [m/s], phase), set up from shared parts.
+def drive_at(params, s0: float, speed: float, phase=None):
+    """The `DriveModel` of the parameter set ``params`` at (s0, speed [m/s], phase), set up from shared parts.
 
     What `DriveModel.build` makes per operating point is made here too (the parameters at the
     point, the adhesion law, the two creep contacts, the motor torque); the rest (geometry,
@@ -79,9 +79,8 @@ def drive_at(overrides: dict | None, s0: float, speed: float, phase=None):
     from ..drive.creep import CreepContact, adhesion_law
     from ..drive.excitation import ShortCircuitTorque
     from ..drive.model import DriveModel
-    from .cases import parameters_of
 
-    params, s0, speed = parameters_of(overrides), float(s0), float(speed)
+    s0, speed = float(s0), float(speed)
     ad = params.adhesion
     if not cache.ENABLED or not (0.0 < s0 <= ad.creepage_max and ad.speed_min <= speed <= ad.speed_max):
         return DriveModel.build(params, s0=s0, speed=speed, phase=phase)  # (its error for a point outside)
