@@ -10,7 +10,9 @@ force, and the largest difference of the mesh-event times (None when the sequenc
 differ). Every case runs with one BLAS thread (threadpoolctl, when installed), as the sweep workers
 do and as the exact propagator does by itself (`reference.exact.BLAS_THREADS`);
 ``exact_full_10khz_blas_default`` repeats the exact run with the BLAS library's default.
-The scipy peers (`reference.scipy_peers`) run once each and not in ``quick`` mode.
+The scipy peers (`reference.scipy_peers`) run once each and not in ``quick`` mode. Every run in this
+process starts from scratch (`reference.cache` off); the sweep rows share the set-up between cases in
+each worker as sweeps do, ``sweep_400_2_workers_unshared`` does not.
 """
 from __future__ import annotations
 
@@ -28,6 +30,7 @@ import numpy as np
 from .analysis.modes import damped_modes
 from .api import paper_case, simulate
 from .drive.model import DriveModel
+from .reference import cache
 
 EXUDYN_ACCURATE_H = 1.25e-6  # s: the largest halving of 1e-5 s with the gear-force error below 1e-4 (measured)
 SCIPY_RUNS = [("Radau", 1e-6), ("Radau", 1e-8), ("BDF", 1e-6), ("BDF", 1e-8), ("LSODA", 1e-6), ("LSODA", 1e-8),
@@ -179,7 +182,7 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
         if progress:
             progress(f"  {name:30s} {table[name]['median_s']:8.3f} s")
 
-    with limit:
+    with limit, cache.disabled():  # every run from scratch: repeats of one model would reuse its matrices
         for name, fn in cases(model, t_end).items():
             results[name] = _sampled(fn())  # warm-up (imports, symbolic compilation, caches); kept for the error
             table[name] = {"median_s": _median_time(fn, repeats)}
@@ -195,8 +198,9 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
     name, fn = "exact_full_10khz_blas_default", cases(model, t_end)["exact_full_10khz"]
     own, exact.BLAS_THREADS = exact.BLAS_THREADS, None  # the propagator's own limit off too
     try:
-        fn()
-        table[name] = {"median_s": _median_time(fn, repeats)}
+        with cache.disabled():
+            fn()
+            table[name] = {"median_s": _median_time(fn, repeats)}
     finally:
         exact.BLAS_THREADS = own
     say(name)

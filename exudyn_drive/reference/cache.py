@@ -19,7 +19,7 @@ from typing import TypeVar
 import numpy as np
 
 ENABLED = True
-MAX_ENTRIES = 8  # per kind: the drives of one sweep are one or a few; a full-model flow holds ~15 MB
+MAX_ENTRIES = 4  # per kind: a sweep's drive has two regime flows; a full-model flow holds some 15 MB
 _STORE: dict[str, OrderedDict] = {}
 T = TypeVar("T")
 
