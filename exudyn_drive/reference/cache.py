@@ -11,6 +11,7 @@ everything, as a run did before; the benchmark's unshared sweep row uses it.
 from __future__ import annotations
 
 import hashlib
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -21,6 +22,7 @@ import numpy as np
 ENABLED = True
 MAX_ENTRIES = 4  # per kind: a sweep's drive has two regime flows; a full-model flow holds some 15 MB
 _STORE: dict[str, OrderedDict] = {}
+_LOCK = threading.Lock()
 T = TypeVar("T")
 
 
@@ -42,19 +44,22 @@ def cached(kind: str, key: bytes, compute: Callable[[], T]) -> T:
     """The value stored under (kind, key), else ``compute()`` stored (at most MAX_ENTRIES per kind)."""
     if not ENABLED:
         return compute()
-    store = _STORE.setdefault(kind, OrderedDict())
-    if key in store:
-        store.move_to_end(key)
-        return store[key]
-    value = compute()
-    store[key] = value
-    if len(store) > MAX_ENTRIES:
-        store.popitem(last=False)
+    with _LOCK:  # a worker may run cases in threads (Dask with --nthreads > 1)
+        store = _STORE.setdefault(kind, OrderedDict())
+        if key in store:
+            store.move_to_end(key)
+            return store[key]
+    value = compute()  # outside the lock: two threads may compute the same value, both right
+    with _LOCK:
+        store[key] = value
+        while len(store) > MAX_ENTRIES:
+            store.popitem(last=False)
     return value
 
 
 def clear() -> None:
-    _STORE.clear()
+    with _LOCK:
+        _STORE.clear()
 
 
 @contextmanager
