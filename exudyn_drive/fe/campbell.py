@@ -15,8 +15,6 @@ import math
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-import scipy.optimize as so
-from scipy.optimize import linear_sum_assignment
 
 from ..errors import DriveInputError
 from .modal import Modes, mac, rotor_modes
@@ -144,6 +142,8 @@ def campbell(system_at: SystemAt, speeds: Sequence[float], orders: Sequence[floa
 def _follow(previous: np.ndarray, cand: Modes) -> tuple[np.ndarray, np.ndarray]:
     """For each previous branch shape the candidate with the best MAC (one-to-one)."""
     m = mac(previous, cand.shapes)
+    from scipy.optimize import linear_sum_assignment  # here: importing scipy.optimize costs a sweep worker 0.3-0.7 s
+
     rows, cols = linear_sum_assignment(-m)
     pick = np.empty(previous.shape[1], dtype=int)
     pick[rows] = cols
@@ -160,6 +160,8 @@ def _crossing(name: str, line: Line, b: int, s: np.ndarray, k: int, g: np.ndarra
     t = 0.0 if g[k] == 0.0 else g[k] / (g[k] - g[k + 1])
     speed = float(s[k] + t * (s[min(k + 1, len(s) - 1)] - s[k]))   # linear interpolation on the grid
     if refine and g[k] != 0.0:
+        import scipy.optimize as so  # here, not at import (as linear_sum_assignment)
+
         def gap(v: float) -> float:
             return float(_branch_at(v, shape, modes_at).eigenvalues.imag[0] - line(v))
         try:
