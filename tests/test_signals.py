@@ -49,17 +49,19 @@ def test_rolling_mode_turns_rotor_and_wheelset_in_the_gear_ratio(model):
     assert abs(model.mesh.c_G @ mode) < 1e-12 and np.linalg.norm(model.K @ mode) < 1e-6 * np.linalg.norm(model.K)
     q = model.static_state[:, None]
     sig = {s.name: s.values for s in derived_signals(model, np.zeros(1), q, a * mode[:, None])}
-    omega_R, omega_W = operating_spins(model.params)
+    omega_R, omega_W = (w * (1 + model.s0) for w in operating_spins(model.params))
     assert sig["wheelset_speed"][0] == pytest.approx(omega_W + a, rel=1e-12)
     assert sig["rotor_speed"][0] == pytest.approx(omega_R + a * g.r_G / g.r_P, rel=1e-12)
     assert sig["rotor_speed"][0] / sig["wheelset_speed"][0] == pytest.approx(g.z_G / g.z_P, rel=1e-12)
 
 
 def test_spins_start_at_rolling_and_follow_the_fault(model, run):
-    # 200 km/h on the default wheel: omega_W = v / r, the rotor turns r_G / r_P = 81 / 23 times as fast
-    omega_R, omega_W = operating_spins(model.params)
-    assert omega_W == pytest.approx(model.params.operating_point.speed / model.params.wheel_rail.r)
+    # steady rolling at creepage s0 (eq. 19: s = s0 + (r phi' - w') / v, so the wheel turns at v (1 + s0) / r);
+    # the rotor r_G / r_P = 81 / 23 times as fast
+    p = model.params
+    omega_W = p.operating_point.speed * (1 + model.s0) / p.wheel_rail.r
     rotor, wheel = run.signal("rotor_speed").values, run.signal("wheelset_speed").values
-    assert rotor[0] == pytest.approx(omega_R, rel=1e-12) and wheel[0] == pytest.approx(omega_W, rel=1e-12)
-    assert np.ptp(rotor) > 1e-3 * omega_R  # the short-circuit torque jerks the rotor
+    assert wheel[0] == pytest.approx(omega_W, rel=1e-12) and rotor[0] == pytest.approx(omega_W * 81 / 23, rel=1e-12)
+    assert run.signal("creepage_28").values[0] == pytest.approx(model.s0, rel=1e-9)
+    assert np.ptp(rotor) > 1e-3 * rotor[0]  # the short-circuit torque jerks the rotor
     assert run.signal("rotor_speed").unit == "rad/s"

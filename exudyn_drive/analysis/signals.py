@@ -5,7 +5,8 @@ Each signal is a named, unit-carrying time series. A force named ``..._dynamic_.
 value in the static state before the fault (the paper's Fig. 10-12 plot dynamic quantities); its
 ``..._total_...`` twin includes the static share (what a bearing or silent block carries). The gear
 mesh force and the clutch torques are totals. ``rotor_speed`` and ``wheelset_speed`` are absolute
-spins [rad/s]: the rolling value plus the deviation the coordinates describe.
+spins [rad/s]: steady rolling at the creepage s0 (wheels at v (1 + s0) / r) plus the deviation the
+coordinates describe.
 """
 from __future__ import annotations
 
@@ -88,7 +89,8 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
         out.append(Signal(f"creepage_{ct.node}", "-", ct.creepage(qd[s:s + 6]),
                           f"longitudinal creepage of wheel {ct.node}, eq. (19)"))
     out.append(Signal("motor_torque", "N m", model.torque(t), "air-gap torque M(t), eq. (33)-(34)"))
-    omega_R, omega_W = operating_spins(model.params)
+    # steady rolling at the creepage s0 of eq. (19): the wheels turn at v (1 + s0) / r, the rotor r_G / r_P faster
+    omega_R, omega_W = (w * (1.0 + model.s0) for w in operating_spins(model.params))
     for name, nodes, nominal in (("rotor_speed", dofs.BLOCKS[0].nodes, omega_R),
                                  ("wheelset_speed", dofs.WHEELSET_NODES, omega_W)):
         e = spin_mode(nodes)
