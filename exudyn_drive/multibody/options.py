@@ -9,7 +9,7 @@ MESH_MODELS = ("backlash", "linear")
 MESH_LAWS = ("symbolic", "python")
 CREEP_MODELS = ("linear", "nonlinear")
 RIGID_MODELS = ("linear", "rigid")
-BODY_MODELS = ("full", "craig_bampton")
+BODY_MODELS = ("full", "craig_bampton", "ffrf")
 CB_MODES_DEFAULT = 8  # fixed-interface modes per body (the lowest are about 4.6 kHz for the rotor)
 
 
@@ -21,9 +21,11 @@ class BuildOptions:
     mesh_law: "symbolic" (compiled law on an auxiliary coordinate, fast) or "python" (user function);
     creep: "linear" (eq. 22-24) or "nonlinear" (the full mu(s, v) of eq. 18-20);
     stator, rings: "linear" (small-rotation rigid bodies, the paper's kinematics) or "rigid"
-    (`ObjectRigidBody`, finite rotations); bodies: "full" (one node per FE node) or "craig_bampton"
+    (`ObjectRigidBody`, finite rotations); bodies: "full" (one node per FE node), "craig_bampton"
     (coupling nodes physical, ``cb_modes`` fixed-interface modes per body: an int, None = all, or a
-    dict body name -> int); sparse: FE matrices as sparse matrices; torque, static_loads: include the
+    dict body name -> int) or "ffrf" (the drive rolling with finite rotations: FFRF shafts, rigid
+    rings, wheel and stator, multibody/ffrf/; ``ffrf_modes``: component modes per body, an int, a dict
+    or None for the defaults; stator and rings are then always finite-rotation bodies); sparse: FE matrices as sparse matrices; torque, static_loads: include the
     short-circuit torque and the constant creep loads f_0 (off for a pure linearization).
     """
 
@@ -34,6 +36,7 @@ class BuildOptions:
     rings: str = "linear"
     bodies: str = "full"
     cb_modes: int | None | dict = CB_MODES_DEFAULT
+    ffrf_modes: int | None | dict = None
     sparse: bool = True
     torque: bool = True
     static_loads: bool = True

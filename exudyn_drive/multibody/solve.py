@@ -143,6 +143,14 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     are in ``result.exudyn_signals``.
     """
     _check_run(t_end, h, output_step)
+    if bodies == "ffrf":  # finite rotations: multibody/ffrf/run.py (spectral radius 0.9 by default there)
+        from .ffrf.run import run_ffrf
+
+        return run_ffrf(model, mesh=mesh, t_end=t_end, h=h, output_step=output_step, creep=creep,
+                        ffrf_modes=cb_modes, q0=q0, before_solve=before_solve,
+                        simulation_settings=simulation_settings, verbose=verbose,
+                        exudyn_sensor_dir=exudyn_sensor_dir, solution_file=solution_file, graphics=graphics,
+                        **({} if spectral_radius == 1.0 else {"spectral_radius": spectral_radius}))
     wall0 = time.perf_counter()
     cb_kw = {} if cb_modes is None else {"cb_modes": cb_modes}
     drive = build_exudyn(model, q0=q0, mesh=mesh, mesh_law=mesh_law, creep=creep, sparse=sparse, stator=stator,

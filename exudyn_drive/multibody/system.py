@@ -31,8 +31,15 @@ def add_drive(mbs, model: DriveModel, q0: np.ndarray | None = None, qd0: np.ndar
 
     q0, qd0: start coordinates and velocities in paper coordinates (default: ``model.static_state``
     at rest); options: see `BuildOptions`. Call ``mbs.Assemble()`` afterwards, as with any Exudyn item.
+    With ``bodies="ffrf"`` the finite-rotation drive (its initial state is not set: `build_exudyn` starts
+    it in steady rolling).
     """
-    return DriveBuilder(mbs, model, BuildOptions(**options), q0, qd0).build()
+    opt = BuildOptions(**options)
+    if opt.bodies == "ffrf":  # finite rotations: multibody/ffrf/
+        from .ffrf.system import add_ffrf_drive
+
+        return add_ffrf_drive(mbs, model, opt).items
+    return DriveBuilder(mbs, model, opt, q0, qd0).build()
 
 
 @dataclass(eq=False)
@@ -103,10 +110,15 @@ class ExudynDrive:
 
 def build_exudyn(model: DriveModel, q0: np.ndarray | None = None, qd0: np.ndarray | None = None,
                  **options) -> ExudynDrive:
-    """A new SystemContainer with the drive in it, assembled; options: see `BuildOptions`."""
+    """A new SystemContainer with the drive in it, assembled; options: see `BuildOptions`
+    (``bodies="ffrf"``: the finite-rotation drive in steady rolling, an `ffrf.system.FFRFDrive`)."""
     import exudyn as exu
 
     opt = BuildOptions(**options)
+    if opt.bodies == "ffrf":  # finite rotations: multibody/ffrf/
+        from .ffrf.system import build_ffrf
+
+        return build_ffrf(model, opt, q0=q0)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     builder = DriveBuilder(mbs, model, opt, q0, qd0)

@@ -1,0 +1,162 @@
+"""`exudyn-drive validate --bodies ffrf`: the finite-rotation drive checked and measured (docs/ffrf.md).
+
+(a) steady rolling without the fault: the spins and the mesh force stay at their steady values
+    (max relative drift over t_end, gate 1e-6);
+(b) small fault (the torque's change scaled by 1e-3): the deviation from steady rolling (the fault
+    run minus a steady run at the same step, so any residual drift cancels), scaled back, against
+    the matrix model reduced on the same component modes, with the paper's gearbox wheel coupled to
+    the stator's turn and the gyroscopic terms at the rolling spins (`ffrf_reference`): the four
+    paper signals (the mesh force minus its static value) within 1e-3 of their peaks after
+    Richardson extrapolation from h and h/2 (gate);
+(c) the full short circuit against the linear models: peaks, RMS differences, first opening and
+    impact counts (informational: it is the measurement, `ffrf_table`);
+(d) the mesh stiffness varying over the tooth pitch: the gear-force spectrum, the mesh-frequency
+    line z_P Omega_R / 2 pi and its sidebands (informational).
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.signals import derived_signals
+from ..drive.model import DriveModel
+from ..files import write_atomic
+from ..multibody.ffrf.run import run_ffrf
+from ..multibody.ffrf.system import SETTLE_DEFAULT
+from ..plots import PAPER_FIGURES
+from ..reference.exact import propagate_exact
+from .ffrf_reference import comparison_system
+from .ffrf_table import comparison_table, spectrum_lines
+
+PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
+TOL_DRIFT = 1e-6
+TOL_SMALL = 1e-3
+SMALL_SCALE = 1e-3
+VARIATION = 0.05  # amplitude of k_G(theta) for (d): a few per cent for a helical pair (label E)
+
+
+def _check(quantity: str, value: float, tol: float, gates: bool = True, **extra) -> dict:
+    return {"quantity": quantity, "max_rel_diff": float(value), "tolerance": float(tol),
+            "pass": bool(np.isfinite(value) and value <= tol), "gates": gates, **extra}
+
+
+def dynamic_signals(model: DriveModel, t, dq, dqd) -> dict[str, np.ndarray]:
+    """The paper signals of a deviation (dq, dqd) from the static state, linear mesh; the mesh force minus
+    its static value."""
+    q_st = model.static_state[:, None]
+    sig = {s.name: s.values for s in derived_signals(model, t, q_st + dq, dqd, backlash=False)}
+    sig["gear_mesh_force"] = sig["gear_mesh_force"] - model.mesh.k_G * model.delta_static
+    return sig
+
+
+def check_steady(model: DriveModel, t_end: float, h: float, output_step: float, **kw):
+    """(a): a run without the fault; returns (checks, run)."""
+    r = run_ffrf(model, t_end=t_end, h=h, output_step=output_step, fault=False, **kw)
+    ex = r.exudyn_signals
+    checks = []
+    for name, label in (("rotor_speed", "rotor spin"), ("wheelset_speed", "wheelset spin"),
+                        ("gear_mesh_force", "mesh force")):
+        v = ex[name]
+        drift = float(np.abs(v / v[0] - 1.0).max()) if r.complete else np.inf
+        checks.append(_check(f"(a) steady rolling {t_end:g} s: {label}, max |x(t) / x(0) - 1|", drift, TOL_DRIFT,
+                             start_value=float(v[0])))
+    return checks, r
+
+
+def check_small(model: DriveModel, t_end: float, h: float, output_step: float, steady_h, **kw):
+    """(b): the small fault at h and h/2 against the reduced matrix model; returns (checks, info)."""
+    runs = {}
+    for hh, steady in ((h, steady_h), (h / 2, None)):
+        fault = run_ffrf(model, t_end=t_end, h=hh, output_step=output_step, torque_scale=SMALL_SCALE, **kw)
+        if steady is None:
+            steady = run_ffrf(model, t_end=t_end, h=hh, output_step=output_step, fault=False, **kw)
+        n = min(fault.t.size, steady.t.size)
+        runs[hh] = (fault.t[:n], (fault.q[:, :n] - steady.q[:, :n]) / SMALL_SCALE,
+                    (fault.qd[:, :n] - steady.qd[:, :n]) / SMALL_SCALE, fault)
+    bodies = runs[h][3].drive.bodies
+    ref = propagate_exact(comparison_system(model, "linear", bodies), t_end, output_step)
+    q_ref = ref.y if ref.y.shape[0] == 187 else None
+    V = comparison_system(model, "linear", bodies).basis
+    q_ref, qd_ref = V @ ref.y, V @ ref.yd
+    n = min(q_ref.shape[1], runs[h][0].size, runs[h / 2][0].size)
+    t = runs[h][0][:n]
+    s_ref = dynamic_signals(model, t, q_ref[:, :n] - q_ref[:, :1], qd_ref[:, :n])
+    s1 = dynamic_signals(model, t, runs[h][1][:, :n], runs[h][2][:, :n])
+    s2 = dynamic_signals(model, t, runs[h / 2][1][:, :n], runs[h / 2][2][:, :n])
+    checks, info = [], {"t_end": t_end, "scale": SMALL_SCALE, "signals": {}}
+    for name in PAPER_SIGNALS:
+        peak = float(np.abs(s_ref[name]).max())
+        e1 = float(np.abs(s1[name] - s_ref[name]).max() / peak)
+        e2 = float(np.abs(s2[name] - s_ref[name]).max() / peak)
+        er = float(np.abs((4 * s2[name] - s1[name]) / 3 - s_ref[name]).max() / peak)
+        checks.append(_check(f"(b) small fault x {SMALL_SCALE:g}, scaled back, vs the reduced matrix model at h = "
+                             f"{h:g} s: {name}, max |diff| / peak (informational)", e1, TOL_SMALL, gates=False))
+        checks.append(_check(f"(b) small fault, Richardson from h and h/2: {name}, max |diff| / peak", er, TOL_SMALL,
+                             error_h=e1, error_h2=e2, peak=peak))
+        info["signals"][name] = {"peak_reference": peak, "error_h": e1, "error_h2": e2, "error_richardson": er}
+    info["series"] = {"t": t, "reference": s_ref, "h": s1, "h2": s2}
+    return checks, info
+
+
+def validate_ffrf(model: DriveModel, out_dir: str | Path | None = None, t_end: float = 0.2, h: float = 1e-5,
+                  output_step: float = 1e-4, parts: str = "abcd", settle_s: float = SETTLE_DEFAULT,
+                  ffrf_modes=None, variation: float = VARIATION) -> dict:
+    """Checks (a), (b), measurements (c), (d); write report.md, report.json and figures to out_dir if given."""
+    wall0 = time.perf_counter()
+    kw = {"settle_s": settle_s, "ffrf_modes": ffrf_modes}
+    checks, report = [], {"parameters": model.params.meta.name, "h": h, "t_end": t_end,
+                          "operating_point": {"s0": model.s0, "speed_kmh": model.speed * 3.6}}
+    steady = None
+    if "a" in parts or "b" in parts:
+        c, steady = check_steady(model, t_end, h, output_step, **kw)
+        checks += c if "a" in parts else []
+        report["steady"] = {"settle": steady.info["ffrf"]["settle"], "spins": steady.info["ffrf"]["spins_rad_s"],
+                            "modes": steady.info["ffrf"]["modes"], "solve_s": steady.info["solve_s"],
+                            "newton_per_step": steady.info.get("newtonStepsCount", 0) / max(1, round(t_end / h))}
+    if "b" in parts:
+        c, info = check_small(model, t_end, h, output_step, steady, **kw)
+        checks += c
+        report["small_fault"] = {k: v for k, v in info.items() if k != "series"}
+        report["_small_series"] = info["series"]
+    runs = {}
+    if "c" in parts or "d" in parts:
+        runs["ffrf"] = run_ffrf(model, t_end=t_end, h=h, output_step=output_step, **kw)
+    if "c" in parts:
+        table, more = comparison_table(model, runs["ffrf"], t_end, h, output_step, **kw)
+        report["comparison"] = table
+        runs.update(more)
+    if "d" in parts:
+        p = model.params
+        mv = DriveModel.build(replace(p, gear=replace(p.gear, k_G_variation=variation)), s0=model.s0, speed=model.speed)
+        runs["ffrf_variation"] = run_ffrf(mv, t_end=t_end, h=h, output_step=output_step, **kw)
+        report["mesh_variation"] = spectrum_lines(runs["ffrf"], runs["ffrf_variation"], variation)
+    report["checks"] = checks
+    report["passed"] = all(c["pass"] for c in checks if c["gates"])
+    report["wall_time_s"] = time.perf_counter() - wall0
+    if out_dir is not None:
+        write_report(report, Path(out_dir), runs)
+    report.pop("_small_series", None)
+    return report
+
+
+def write_report(report: dict, out: Path, runs: dict) -> None:
+    from .ffrf_table import table_markdown, write_figures
+
+    out.mkdir(parents=True, exist_ok=True)
+    series = report.pop("_small_series", None)
+    write_atomic(out / "report.json", json.dumps(report, indent=2, default=float))
+    lines = [f"# The finite-rotation drive (FFRF) checked and measured ({report['parameters']} data)", "",
+             f"s0 = {report['operating_point']['s0']:g}, v = {report['operating_point']['speed_kmh']:g} km/h, "
+             f"h = {report['h']:g} s, t_end = {report['t_end']:g} s. Overall: "
+             f"{'PASS' if report['passed'] else 'FAIL'}", "",
+             "| check | value | tolerance | pass | gates |", "|---|---|---|---|---|"]
+    for c in report["checks"]:
+        lines.append(f"| {c['quantity']} | {c['max_rel_diff']:.3e} | {c['tolerance']:.1e} | "
+                     f"{'yes' if c['pass'] else 'NO'} | {'yes' if c['gates'] else 'no'} |")
+    lines += table_markdown(report)
+    write_atomic(out / "report.md", "\n".join(lines) + "\n")
+    write_figures(report, runs, series, out / "figures")

@@ -1,0 +1,1 @@
+"""The drive with finite rotations: FFRF flexible bodies spinning at speed (`bodies="ffrf"`), docs/ffrf.md."""

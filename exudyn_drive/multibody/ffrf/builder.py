@@ -1,0 +1,290 @@
+"""The finite-rotation drive: FFRF shafts, rigid rings, gearbox wheel and stator, real connectors, loads.
+
+What each part becomes (docs/ffrf.md):
+
+* rotor shaft (nodes 1-16 with the packet bodies, the packet springs and the pinion), hollow
+  shaft (21-25) and wheelset (26-32): `ObjectFFRFreducedOrder` (`bodies`), spinning about their
+  axes; a coupling point off an FE node is a massless rigid-arm ring of the cloud;
+* rings 17, 18, the gearbox wheel 19 and the stator 20: `ObjectRigidBody` on Euler-parameter
+  nodes; the wheel turns in the stator on a revolute joint (its mass and transverse inertia are
+  taken out of the stator's, so the pair is the data's stator plus I_G about the wheel axis);
+* bearings, clutches and copper bars: `ObjectConnectorRigidBodySpringDamper` between markers at
+  the coupling point (marker 0 on the coupling's node_b, so that its ForceLocal is the force of
+  `Coupling.force`); silent blocks, journals and track: `ObjectConnectorCartesianSpringDamper`
+  to the ground; the track mass: an `ObjectMass1D` moving vertically with the wheel centre;
+* the gear mesh, creep and motor torque: `loads`.
+
+Connector damping between two spinning markers acts on their relative angular velocity, which
+for a deflection frozen in space contains Omega (e_1 - e_0), the spin times the relative tilt: a
+rotating damping the paper's linear coupling damping does not have. A skew rotational stiffness
+d Omega (e_x x theta) in the joint frame cancels it to first order (`spin_compensation`).
+
+The start is steady rolling, found by `steady` (the linear static state carried over into finite
+rotations, then settled with boosted non-rotating damping).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ...drive import dofs
+from ...drive.geometry import GROUND, T_S_RM
+from ...drive.model import DriveModel
+from ...drive.subsystems import FlexibleBody
+from ..items import DriveItems
+from .basis import component_modes
+from .bodies import FFRFBody, add_ffrf_body
+from .cloud import point_cloud
+from .creep import WheelCreep, rolling_spin
+from .loads import BodyPoint, LoadHub, RigidFrame, add_loads, add_mesh_jacobian, add_motor_torque
+from .mesh import GeometricMesh
+from .options import FFRFOptions
+
+WHEEL_MASS = 100.0  # kg, taken out of the stator (the split is bookkeeping: the joint makes them one body)
+
+
+def rolling_spins(model: DriveModel) -> tuple[float, float]:
+    """(Omega_R, Omega_W) [rad/s] of steady rolling at creepage s0: Omega_W = v (1 + s0) / r about +x_S,
+    Omega_R = Omega_W r_G / r_P about +x_RM."""
+    g = model.params.gear
+    om_w = rolling_spin(model.contacts[0])
+    return om_w * g.r_G / g.r_P, om_w
+
+
+def steady_torque(model: DriveModel) -> Callable:
+    """The torque law of steady rolling: M(s0, v) at every t (``law(t, ops)``)."""
+    M = model.torque.M_steady
+    return lambda t, ops: ops.const(M)
+
+
+def fault_torque(model: DriveModel, scale: float = 1.0) -> Callable:
+    """The short-circuit torque (eq. 33-34) for t >= 0; ``scale`` multiplies its change from the steady value."""
+    tq = model.torque
+    if scale == 1.0:
+        return tq.fault_torque
+    M = tq.M_steady
+    return lambda t, ops: ops.const(M * (1.0 - scale)) + ops.const(scale) * tq.fault_torque(t, ops)
+
+
+def spin_compensation(damping: np.ndarray, spin: float) -> np.ndarray:
+    """6 x 6 skew stiffness (joint frame, spin about its x) cancelling the rotating part d Omega (theta x e_x)
+    of the rotational damping between two markers spinning at ``spin``."""
+    K = np.zeros((6, 6))
+    d_y, d_z = float(damping[4]), float(damping[5])
+    K[4, 5], K[5, 4] = -d_y * spin, d_z * spin
+    return K
+
+
+class FFRFDriveBuilder:
+    """Adds the finite-rotation drive to ``mbs``; ``build()`` returns its `DriveItems`."""
+
+    def __init__(self, mbs, model: DriveModel, options: FFRFOptions, static: bool = False,
+                 torque: Callable[[float], float] | None = None, backlash: bool = True, creep: str = "linear"):
+        import exudyn as exu
+        import exudyn.itemInterface as eii
+
+        self.exu, self.eii = exu, eii
+        self.mbs, self.model, self.opt, self.static = mbs, model, options, static
+        self.geom = model.geometry
+        self.items = DriveItems()
+        self.omega_R, self.omega_W = rolling_spins(model)
+        self.torque = torque or steady_torque(model)
+        self.backlash, self.creep = backlash, creep
+        self.bodies: dict[str, FFRFBody] = {}
+        self.body_of: dict[int, tuple[FFRFBody, int]] = {}  # paper node -> (body, FE index)
+        self.rigid: dict[int, int] = {}   # paper node (17-20) -> ObjectRigidBody
+        self.rigid_frames: dict[int, np.ndarray] = {}
+        self.hub: LoadHub | None = None
+
+    # ---- helpers ----
+    def add_object(self, name: str, obj) -> int:
+        idx = int(self.mbs.AddObject(obj))
+        self.items.objects[name] = idx
+        self.items.types[name] = type(obj).__name__
+        return idx
+
+    def add_marker(self, name: str, marker) -> int:
+        idx = int(self.mbs.AddMarker(marker))
+        self.items.markers[name] = idx
+        return idx
+
+    def build(self) -> DriveItems:
+        self.items.ground = self.add_object("ground", self.eii.ObjectGround(referencePosition=[0.0, 0.0, 0.0]))
+        self.add_flexible_bodies()
+        self.add_rigid_bodies()
+        self.add_couplings()
+        self.add_track_masses()
+        self.add_loads()
+        return self.items
+
+    # ---- flexible bodies ----
+    def _arms(self, body: FlexibleBody, A0: np.ndarray) -> dict:
+        """Coupling points off the body's FE nodes: name -> (FE index, offset in the body frame)."""
+        arms = {}
+        own = {n: k for k, n in enumerate(body.nodes)}
+        for c in self.model.couplings:
+            for n in (c.node_a, c.node_b):
+                if n in own and not np.allclose(self.geom.positions[n], c.point, atol=1e-12, rtol=0):
+                    arms[c.name] = (own[n], A0.T @ (np.asarray(c.point) - self.geom.positions[n]))
+        return arms
+
+    def add_flexible_bodies(self) -> None:
+        spins = {"rotor": self.omega_R, "hollow_shaft": self.omega_W, "wheelset": self.omega_W}
+        for body in self.model.bodies:
+            A0 = self.geom.frames[body.nodes[0]]
+            origin = self.geom.positions[body.nodes[0]] - A0 @ np.array([body.shaft.node_x[0], 0.0, 0.0])
+            modes = component_modes(self.model, body, self.opt.modes_of(body.name))
+            fb = FFRFBody(name=body.name, body=body, cloud=point_cloud(body.shaft, self._arms(body, A0)), modes=modes,
+                          origin=origin, A0=A0, spin=spins[body.name])
+            add_ffrf_body(self.mbs, self.model, fb, self.static)
+            self.bodies[body.name] = fb
+            self.items.objects[body.name] = fb.object
+            self.items.types[body.name] = "ObjectFFRFreducedOrder"
+            self.items.objects[f"{body.name}_structural_damping"] = fb.damping_object
+            self.items.types[f"{body.name}_structural_damping"] = "ObjectGenericODE2"
+            self.items.nodes[f"{body.name}_frame"] = fb.frame_node
+            self.items.nodes[f"{body.name}_modes"] = fb.modal_node
+            for k, n in enumerate(body.nodes):
+                self.body_of[n] = (fb, k)
+                self.items.markers[f"node_{n}"] = fb.rings[k]
+                self.items.markers[f"node_{n}_centre"] = fb.centres[k]
+            for name in fb.cloud.rings:
+                if isinstance(name, str):
+                    self.items.markers[f"{name}_arm"] = fb.rings[name]
+                    self.items.markers[f"{name}_arm_centre"] = fb.centres[name]
+
+    # ---- rigid bodies ----
+    def _rigid(self, name: str, node: int, inertia, A: np.ndarray, position) -> int:
+        res = self.mbs.CreateRigidBody(name=name, inertia=inertia, referencePosition=list(map(float, position)),
+                                       referenceRotationMatrix=np.asarray(A, dtype=float),
+                                       nodeType=self.exu.NodeType.RotationEulerParameters, returnDict=True)
+        obj, nd = int(res["bodyNumber"]), int(res["nodeNumber"])
+        self.items.objects[name] = obj
+        self.items.types[name] = "ObjectRigidBody"
+        self.items.nodes[node] = nd
+        self.rigid[node] = obj
+        self.rigid_frames[node] = np.asarray(A, dtype=float)
+        return obj
+
+    def add_rigid_bodies(self) -> None:
+        from exudyn.utilities import RigidBodyInertia
+
+        p = self.model.params
+        for rb in self.model.rigid:
+            if rb.node == 20:
+                continue
+            inertia = RigidBodyInertia(mass=rb.mass, inertiaTensor=np.diag(rb.inertia))
+            self._rigid(rb.name, rb.node, inertia, self.geom.frames[rb.node], self.geom.positions[rb.node])
+        st = next(rb for rb in self.model.rigid if rb.node == 20)
+        I_G = p.gearbox_wheel.I_G
+        r19 = self.geom.positions[19] - self.geom.positions[20]
+        wheel = RigidBodyInertia(mass=WHEEL_MASS, inertiaTensor=np.diag([I_G, I_G / 2, I_G / 2]), inertiaTensorAtCOM=True)
+        w20 = wheel.Translated(r19)  # about the stator centre
+        total = np.diag(st.inertia)
+        stator = RigidBodyInertia(mass=st.mass - WHEEL_MASS, inertiaTensor=total - w20.Inertia(),
+                                  com=-WHEEL_MASS * r19 / (st.mass - WHEEL_MASS))
+        self._rigid("stator", 20, stator, np.eye(3), self.geom.positions[20])
+        self._rigid("gearbox_wheel", 19, wheel, np.eye(3), self.geom.positions[19])
+        eii = self.eii
+        self.items.objects["gearbox_wheel_bearing"] = int(self.mbs.CreateRevoluteJoint(
+            name="gearbox_wheel_bearing", bodyNumbers=[self.rigid[20], self.rigid[19]],
+            position=list(map(float, self.geom.positions[19])), axis=[1.0, 0.0, 0.0], useGlobalFrame=True))
+        self.items.types["gearbox_wheel_bearing"] = "ObjectJointRevoluteZ"
+        self.add_marker("stator_centre", eii.MarkerBodyRigid(bodyNumber=self.rigid[20], localPosition=[0.0, 0.0, 0.0]))
+        self.add_marker("gearbox_wheel", eii.MarkerBodyRigid(bodyNumber=self.rigid[19], localPosition=[0.0, 0.0, 0.0]))
+
+    # ---- couplings ----
+    def marker(self, name: str, node: int, point, rigid: bool, arm: str | None = None) -> tuple[int, np.ndarray]:
+        """A marker at ``point`` on ``node`` (ground, rigid body or FFRF cross-section) and its frame in S."""
+        eii = self.eii
+        point = np.asarray(point, dtype=float)
+        if node == GROUND or node in self.rigid:
+            body = self.items.ground if node == GROUND else self.rigid[node]
+            A = np.eye(3) if node == GROUND else self.rigid_frames[node]
+            offset = A.T @ (point - (0.0 if node == GROUND else self.geom.positions[node]))
+            cls = eii.MarkerBodyRigid if rigid else eii.MarkerBodyPosition
+            return self.add_marker(name, cls(bodyNumber=body, localPosition=list(map(float, offset)))), A
+        fb, k = self.body_of[node]
+        key = arm if arm in fb.cloud.rings else k
+        return (fb.rings[key] if rigid else fb.centres[key]), fb.A0
+
+    def spin_of(self, node: int) -> float:
+        if node in self.body_of:
+            return self.body_of[node][0].spin
+        if node in (17, 18):
+            return self.omega_R
+        if node == 19:
+            return self.omega_W
+        return 0.0
+
+    def add_couplings(self) -> None:
+        eii = self.eii
+        for c in self.model.couplings:
+            a, b = c.node_a, c.node_b
+            if a in self.body_of and b in self.body_of and self.body_of[a][0] is self.body_of[b][0]:
+                continue  # internal (packet springs): in the body's stiffness
+            k, d = np.asarray(c.stiffness, dtype=float), np.asarray(c.damping, dtype=float)
+            F = np.asarray(c.frame)
+            if GROUND in (a, b) and not np.any(k[3:]) and not np.any(d[3:]) and np.allclose(F, np.eye(3)):
+                m0, _ = self.marker(f"{c.name}_0", b, c.point, False, c.name)
+                m1, _ = self.marker(f"{c.name}_1", a, c.point, False, c.name)
+                self.add_object(c.name, eii.ObjectConnectorCartesianSpringDamper(
+                    name=c.name, markerNumbers=[m0, m1], stiffness=list(map(float, k[:3])),
+                    damping=list(map(float, d[:3]))))
+                continue
+            m0, A0 = self.marker(f"{c.name}_0", b, c.point, True, c.name)
+            m1, A1 = self.marker(f"{c.name}_1", a, c.point, True, c.name)
+            K = np.diag(k)
+            spin = min(self.spin_of(a), self.spin_of(b))
+            if not self.static and spin:
+                K = K + spin_compensation(d, spin)
+            self.add_object(c.name, eii.ObjectConnectorRigidBodySpringDamper(
+                name=c.name, markerNumbers=[m0, m1], stiffness=K.tolist(), damping=np.diag(d).tolist(),
+                rotationMarker0=(A0.T @ F.T).tolist(), rotationMarker1=(A1.T @ F.T).tolist(),
+                intrinsicFormulation=False))
+
+    def add_track_masses(self) -> None:
+        """m_R moving vertically with the wheel centre (the paper's track mass on v_28, v_30)."""
+        eii = self.eii
+        up = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # local x -> global y
+        for cm in self.model.masses:
+            if not cm.coordinate.startswith("v_"):
+                continue
+            node = int(cm.coordinate.split("_")[1])
+            n1 = int(self.mbs.AddNode(eii.Node1D(name=f"track_{node}", referenceCoordinates=[0.0],
+                                                 initialCoordinates=[0.0], initialVelocities=[0.0])))
+            self.items.nodes[f"track_{node}"] = n1
+            o = self.add_object(f"mass_{cm.name}", eii.ObjectMass1D(
+                name=f"mass_{cm.name}", physicsMass=cm.mass, nodeNumber=n1,
+                referencePosition=list(map(float, self.geom.positions[node])), referenceRotation=up.tolist()))
+            mk = self.add_marker(f"mass_{cm.name}", eii.MarkerBodyPosition(bodyNumber=o, localPosition=[0.0, 0.0, 0.0]))
+            fb, k = self.body_of[node]
+            self.add_object(f"{cm.name}_joint", eii.ObjectJointSpherical(
+                name=f"{cm.name}_joint", markerNumbers=[fb.centres[k], mk], constrainedAxes=[0, 1, 0]))
+
+    # ---- loads ----
+    def add_loads(self) -> None:
+        m = self.model
+        gm = m.mesh
+        rho_ref = self.geom.positions[16] - self.geom.positions[20]
+        g = m.params.gear
+        mesh = GeometricMesh(gm.c_G, rho_ref, np.diag(T_S_RM), gm.k_G, gm.b_G, gm.u_G,
+                             variation=0.0 if self.static else g.k_G_variation, z_P=g.z_P, backlash=self.backlash)
+        law = m.law if self.creep == "nonlinear" else None
+        mbs = self.mbs
+        wheels, markers = [], {"wheel": self.items.markers["gearbox_wheel"], "stator": self.items.markers["stator_centre"]}
+        for ct in m.contacts:
+            fb, k = self.body_of[ct.node]
+            wheels.append((ct.node, BodyPoint(mbs, fb, k), WheelCreep(ct, law, static=self.static)))
+            markers[f"wheel_{ct.node}"] = fb.rings[k]
+        fb16, k16 = self.body_of[16]
+        markers["pinion"] = fb16.rings[k16]
+        self.hub = LoadHub(mbs, mesh, BodyPoint(mbs, fb16, k16), RigidFrame(mbs, self.items.nodes[19]),
+                           RigidFrame(mbs, self.items.nodes[20]), wheels)
+        add_loads(self, self.hub, markers)
+        if self.opt.mesh_jacobian:
+            add_mesh_jacobian(self, self.hub, [fb16.frame_node, fb16.modal_node, self.items.nodes[19],
+                                               self.items.nodes[20]])
+        torque_markers = {n: self.body_of[n][0].rings[self.body_of[n][1]] for n in dofs.PACKET_NODES}
+        add_motor_torque(self, self.torque, torque_markers, self.items.markers["stator_centre"])

@@ -1,0 +1,42 @@
+"""Choices of the finite-rotation (FFRF) build: component modes per body, solver defaults."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ...errors import DriveInputError
+
+BODIES = ("rotor", "hollow_shaft", "wheelset")
+# component modes per body: the static modes of its coupling coordinates (rotor 20, hollow shaft 6,
+# wheelset 13) plus normal modes up to about 3 kHz (docs/ffrf.md: accuracy and cost per mode count)
+MODES_DEFAULT = {"rotor": 28, "hollow_shaft": 12, "wheelset": 21}
+SPECTRAL_RADIUS = 0.9  # 1.0 (no numerical damping) is unstable on spinning FFRF bodies
+
+
+@dataclass(frozen=True)
+class FFRFOptions:
+    """modes: body name -> number of component modes (an int sets every body)."""
+
+    modes: dict = field(default_factory=lambda: dict(MODES_DEFAULT))
+    mesh_jacobian: bool = True
+
+    @classmethod
+    def from_value(cls, value) -> "FFRFOptions":
+        """From BuildOptions.ffrf_modes: None (defaults), an int (every body) or a dict (some bodies)."""
+        if value is None:
+            return cls()
+        if isinstance(value, bool) or not isinstance(value, (int, dict)):
+            raise DriveInputError(f"ffrf_modes = {value!r}: expected an int or a dict body -> int with bodies {BODIES}")
+        modes = dict(MODES_DEFAULT)
+        if isinstance(value, int):
+            modes = {b: value for b in BODIES}
+        else:
+            for key, n in value.items():
+                if key not in BODIES:
+                    raise DriveInputError(f"ffrf_modes[{key!r}]: expected a body of {BODIES}")
+                if isinstance(n, bool) or not isinstance(n, int):
+                    raise DriveInputError(f"ffrf_modes[{key!r}] = {n!r}: expected a number of component modes (int)")
+                modes[key] = n
+        return cls(modes)
+
+    def modes_of(self, body: str) -> int:
+        return int(self.modes[body])

@@ -1,0 +1,148 @@
+"""Run the short circuit on the finite-rotation drive: build, settle, sensors, solve, `RunResult`.
+
+Solver: implicit generalized-alpha with spectral radius 0.9 (1.0, no numerical dissipation, is
+unstable on spinning FFRF bodies), modified Newton with the Jacobian kept while it converges, a
+dense LU (the modal blocks are dense), fixed step h. The frame of every spinning body turns by
+Omega h per step, so the kept Jacobian goes stale and each step needs several Newton iterations
+(docs/ffrf.md: cost).
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ...drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent, mesh_regime
+from ...drive.model import DriveModel
+from ...drive.ops import SCALAR
+from ...errors import DriveInputError
+from ...results import RunResult
+from ..options import BuildOptions
+from ..settings import apply_changes, default_settings
+from .options import SPECTRAL_RADIUS
+from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals, recorded_states, speed_signals
+from .system import SETTLE_DEFAULT, FFRFDrive, build_ffrf
+
+SOLVER_NAME = "exudyn-generalized-alpha (FFRF, finite rotations)"
+NEWTON = {"relativeTolerance": 1e-8, "absoluteTolerance": 1e-10}
+
+
+def settings(duration: float, h: float, output_step: float, start: float = 0.0,
+             spectral_radius: float = SPECTRAL_RADIUS, verbose: bool = False, changes=None):
+    """Exudyn's settings of one FFRF solve from ``start`` over ``duration`` (dense LU, modified Newton)."""
+    import exudyn as exu
+
+    sim = default_settings(duration, h, output_step, spectral_radius, sparse=False, verbose=verbose)
+    ti = sim.timeIntegration
+    ti.startTime = float(start)
+    ti.endTime = float(start + duration)
+    ti.newton.relativeTolerance = NEWTON["relativeTolerance"]
+    ti.newton.absoluteTolerance = NEWTON["absoluteTolerance"]
+    sim.linearSolver.solverType = exu.LinearSolverType.EXUdense
+    if isinstance(changes, dict):
+        apply_changes(sim, changes)
+    return sim
+
+
+def events_from_record(rec: np.ndarray, u_G: float) -> list[MeshEvent]:
+    """Mesh regime changes from the per-step (t, delta) record, times interpolated linearly in the step
+    (a step from contact to the back flank crosses both boundaries, in order)."""
+    out: list[MeshEvent] = []
+    if rec.shape[0] < 2:
+        return out
+    t, d = rec[:, 0], rec[:, 1]
+    r = np.array([int(mesh_regime(float(x), u_G, SCALAR)) for x in d])
+    for k in np.nonzero(r[1:] != r[:-1])[0]:
+        a, b = int(r[k]), int(r[k + 1])
+        if abs(a - b) == 2:
+            steps = [(0.0, a, GAP), (-u_G, GAP, b)] if a == CONTACT else [(-u_G, a, GAP), (0.0, GAP, b)]
+        else:
+            steps = [(0.0 if CONTACT in (a, b) else -u_G, a, b)]
+        for thr, x, y in steps:
+            w = 0.0 if d[k + 1] == d[k] else (thr - d[k]) / (d[k + 1] - d[k])
+            out.append(MeshEvent(float(t[k] + w * (t[k + 1] - t[k])), x, y))
+    return out
+
+
+def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: float = 1e-5,
+             output_step: float = 1e-4, creep: str = "linear", ffrf_modes=None, settle_s: float = SETTLE_DEFAULT,
+             fault: bool = True, torque_scale: float = 1.0, spectral_radius: float = SPECTRAL_RADIUS,
+             q0: np.ndarray | None = None, before_solve: Callable | None = None, simulation_settings=None,
+             verbose: bool = False, exudyn_sensor_dir: str | Path | None = None, solution_file=None,
+             graphics: bool | float = False) -> RunResult:
+    """The fault on the finite-rotation drive (``bodies="ffrf"``): steady rolling, settled, then the torque
+    of eq. (33)-(34) from t = 0 (``fault=False``: steady rolling on; ``torque_scale``: the torque's change
+    scaled, for the small-amplitude check). Output every ``output_step``; q, qd in paper coordinates."""
+    from ..solve import _check_run, _solve, solver_statistics, write_solution_file
+
+    _check_run(t_end, h, output_step)
+    if not (np.isfinite(settle_s) and settle_s >= 0):
+        raise DriveInputError(f"settle_s = {settle_s}: expected a settling time >= 0 in s")
+    wall0 = time.perf_counter()
+    opt = BuildOptions(mesh=mesh, creep=creep, bodies="ffrf", ffrf_modes=ffrf_modes)
+    drive = build_ffrf(model, opt, q0=q0, fault=fault, torque_scale=torque_scale, settle_s=settle_s, h=h)
+    t_settled = time.perf_counter()
+    add_coordinate_record(drive)
+    paper = add_paper_sensors(drive, exudyn_sensor_dir)
+    if graphics is not False:
+        from .graphics import add_ffrf_graphics
+
+        drive.graphics = add_ffrf_graphics(drive, scale=1.0 if graphics is True else float(graphics))
+    base = simulation_settings if not isinstance(simulation_settings, dict) else None
+    drive.simulation_settings = settings(t_end, h, output_step, drive.t_fault, spectral_radius, verbose,
+                                         simulation_settings if isinstance(simulation_settings, dict) else None)
+    if base is not None:
+        drive.simulation_settings = default_settings(t_end, h, output_step, base=base)
+        drive.simulation_settings.timeIntegration.startTime = drive.t_fault
+        drive.simulation_settings.timeIntegration.endTime = drive.t_fault + t_end
+    if solution_file is not None:
+        write_solution_file(drive.simulation_settings, solution_file, output_step)
+    drive.mbs.Assemble()
+    if before_solve is not None:
+        try:
+            before_solve(drive)
+        except Exception as e:
+            raise DriveInputError(f"before_solve raised {type(e).__name__}: {e}") from e
+        drive.mbs.Assemble()
+    t_build = time.perf_counter() - wall0
+    drive.hub.record.clear()
+    t0 = time.perf_counter()
+    ok, message = _solve(drive, drive.simulation_settings, verbose)
+    t_solve = time.perf_counter() - t0
+    t, states = recorded_states(drive)
+    t = t - drive.t_fault
+    q, qd = drive.paper_state(t, states)
+    finite = np.all(np.isfinite(q), axis=0) & np.all(np.isfinite(qd), axis=0)
+    if not finite.all():
+        k = int(np.argmin(finite))
+        t, q, qd = t[:k], q[:, :k], qd[:, :k]
+        ok, message = False, message or f"state not finite at t = {t[-1] if k else 0.0:.6g} s"
+    if ok and t.size and t[-1] < t_end - 0.5 * output_step:
+        ok, message = False, f"Exudyn stopped at t = {t[-1]:.6g} s before t_end = {t_end} s"
+    signals = {k: v[: t.size] for k, v in paper_sensor_signals(drive, paper, t).items()}
+    signals.update(speed_signals(drive, q, qd))
+    rec = drive.hub.recorded()
+    rec[:, 0] -= drive.t_fault
+    events = tuple(events_from_record(rec, model.mesh.u_G)) if mesh == "backlash" else None
+    info = {"h": h, "output_step": output_step, "mesh_law": "geometric (Python loads)" if mesh == "backlash"
+            else "geometric, linear spring", "creep": creep, "spectral_radius": spectral_radius,
+            "linear_solver": "EXUdense", "modified_newton": True, "build_s": t_build,
+            "settle_build_s": t_settled - wall0, "solve_s": t_solve, "n_ode2": drive.n_ode2,
+            "inventory": drive.inventory, "bodies": "ffrf", "build_options": asdict(opt),
+            "ffrf": {"modes": {k: fb.modes.n_modes for k, fb in drive.bodies.items()},
+                     "static_modes": {k: fb.modes.n_modes - fb.modes.n_normal for k, fb in drive.bodies.items()},
+                     "highest_mode_hz": {k: float(fb.modes.frequencies_hz[-1]) for k, fb in drive.bodies.items()},
+                     "spins_rad_s": {"rotor": drive.omega_R, "wheelset": drive.omega_W},
+                     "settle": drive.settle, "torque_scale": torque_scale, "fault": fault},
+            **solver_statistics(drive.mbs)}
+    if events is not None:
+        info["first_mesh_opening_step_s"] = next((e.time for e in events if e.before == CONTACT), None)
+    return RunResult(model=model, engine="exudyn", mesh=mesh, solver=SOLVER_NAME, t=t, q=q, qd=qd, events=events,
+                     events_located="at the solver steps (delta interpolated linearly)",
+                     wall_time_s=time.perf_counter() - wall0, complete=ok, message=message, info=info,
+                     drive=drive, exudyn_signals=signals)
