@@ -93,8 +93,8 @@ def run_options(args: argparse.Namespace) -> dict:
             other = next(e for e in ENGINE_OPTIONS if key in ENGINE_OPTIONS[e])
             raise DriveInputError(f"option {exudyn_only[key][0]} = {value}: only the {ENGINE_NAMES[other]} engine "
                                   f"has it (--engine {other})")
-    if args.cb_modes is not None and args.bodies != "craig_bampton":
-        raise DriveInputError(f"option --cb-modes = {args.cb_modes}: only with --bodies craig_bampton")
+    if args.cb_modes is not None and args.bodies not in ("craig_bampton", "ffrf"):
+        raise DriveInputError(f"option --cb-modes = {args.cb_modes}: only with --bodies craig_bampton or ffrf")
     options = {"solver": solver, "modes": modes} if engine == "matrix" else {}
     if uses_h(engine, solver):
         options["h"] = integration_step(args.h, step)
@@ -113,6 +113,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         from .multibody.options import CB_MODES_DEFAULT
 
         what = f"Craig-Bampton bodies, {kw.get('cb_modes', CB_MODES_DEFAULT)} fixed-interface modes each"
+    elif kw.get("bodies") == "ffrf":  # finite rotations (multibody/ffrf)
+        what = "FFRF bodies spinning at speed, finite rotations"
     solver = (kw["solver"] if kw["engine"] == "matrix" else
               f"generalized-alpha h = {kw['h']:g} s, {kw.get('mesh_law', 'symbolic')} mesh law")
     print(f"running the short circuit: engine {kw['engine']} ({solver}), {kw['mesh']} mesh, {what}, "
@@ -140,8 +142,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
     check_simulation("exudyn", "backlash", "exact", None, args.t_end, step, args.h)
     out = prepare_output_dir(args.out, args.overwrite)
     model = _model(args)
-    print("cross-validating the Exudyn model against the matrix reference ...", flush=True)
-    rep = validate(model, out_dir=out, t_end=args.t_end, h=integration_step(args.h, step), output_step=step)
+    if args.bodies == "ffrf":  # the finite-rotation drive: checks (a)-(d), crosscheck/validate_ffrf.py
+        print("checking and measuring the finite-rotation (FFRF) drive; this takes many minutes ...", flush=True)
+    else:
+        print("cross-validating the Exudyn model against the matrix reference ...", flush=True)
+    rep = validate(model, out_dir=out, t_end=args.t_end, h=integration_step(args.h, step), output_step=step,
+                   bodies=args.bodies)
     for c in rep["checks"]:
         flag = "pass" if c["pass"] else ("FAIL" if c["gates"] else "info")
         print(f"  [{flag}] {c['quantity']}: {c['max_rel_diff']:.3e} (tolerance {c['tolerance']:.1e})")
@@ -201,10 +207,12 @@ def _add_run(sub) -> None:
                     help="Exudyn engine: compiled (symbolic, default) or Python user function for the mesh")
     sp.add_argument("--creep", choices=("linear", "nonlinear"), default=None,
                     help="Exudyn engine: linearized creep (eq. 22, default) or the full mu(s, v)")
-    sp.add_argument("--bodies", choices=("full", "craig_bampton"), default=None,
-                    help="Exudyn engine: full FE bodies (default) or Craig-Bampton reduced ones (coupling nodes kept)")
+    sp.add_argument("--bodies", choices=("full", "craig_bampton", "ffrf"), default=None,
+                    help="Exudyn engine: full FE bodies (default), Craig-Bampton reduced ones (coupling nodes kept) "
+                         "or ffrf (FFRF bodies spinning at speed, finite rotations throughout; docs/ffrf.md)")
     sp.add_argument("--cb-modes", type=int, default=None, metavar="N",
-                    help="fixed-interface modes per body for --bodies craig_bampton (default 8)")
+                    help="fixed-interface modes per body for --bodies craig_bampton (default 8); component modes per "
+                         "body for --bodies ffrf")
     add_run_options(sp)
     add_output(sp, "out/run")
     sp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -230,6 +238,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                                             "(default 0.2)")
     sp.add_argument("--rate", type=float, default=1e4, metavar="HZ", help="output rate [1/s] (default 10 kHz)")
     add_h(sp)
+    sp.add_argument("--bodies", choices=("full", "ffrf"), default="full",
+                    help="full: the Exudyn model against the matrix reference (default); ffrf: the finite-rotation "
+                         "drive, checks (a)-(d) of docs/ffrf.md")
     add_output(sp, "out/validate")
     sp.set_defaults(func=cmd_validate)
     sp = sub.add_parser("condensation", help="the Fig. 8 study: error (39) against the number of modes",

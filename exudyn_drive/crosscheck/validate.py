@@ -96,8 +96,13 @@ def _signal_error(run, ref, name: str) -> float:
 
 
 def validate(model: DriveModel, out_dir: str | Path | None = None, t_end: float = 0.2, h: float = 1e-5,
-             output_step: float = 1e-4, diagnostics: bool = True) -> dict:
-    """Run checks (a)-(c); write report.md, report.json and overlay plots to out_dir if given."""
+             output_step: float = 1e-4, diagnostics: bool = True, bodies: str = "full") -> dict:
+    """Run checks (a)-(c); write report.md, report.json and overlay plots to out_dir if given.
+    ``bodies="ffrf"``: the finite-rotation drive's checks instead (`validate_ffrf`)."""
+    if bodies == "ffrf":
+        from .validate_ffrf import validate_ffrf
+
+        return validate_ffrf(model, out_dir=out_dir, t_end=t_end, h=h, output_step=output_step)
     wall0 = time.perf_counter()
     checks, lin_info = linearization_checks(model)
     timings = {}

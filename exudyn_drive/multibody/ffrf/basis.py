@@ -208,6 +208,9 @@ def component_modes(model: DriveModel, body: FlexibleBody, n_modes: int, key: st
     Ux, sx, _ = np.linalg.svd(elastic_y(np.linalg.solve(K_g, F)), full_matrices=False)
     Ux = Ux[:, sx > 1e-8 * sx[0]]  # the support's own rigid motions are in the static span: 6 fewer
     n_static = Ux.shape[1]
+    if int(n_modes) == n_modes and n_modes > 6 * n - 6:
+        raise DriveInputError(f"{key}[{body.name!r}] = {n_modes}: expected at most {6 * n - 6} component modes "
+                              f"(the {body.name.replace('_', ' ')}'s {6 * n} beam coordinates less its 6 rigid motions)")
     if int(n_modes) != n_modes or n_modes < n_static:
         raise DriveInputError(f"{key}[{body.name!r}] = {n_modes}: expected at least {n_static} component modes "
                               f"(the static modes of the {len(att)} coupling coordinates of the "

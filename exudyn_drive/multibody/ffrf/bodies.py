@@ -86,7 +86,7 @@ class FFRFBody:
         return self.origin + self.A0 @ np.asarray(local, dtype=float)
 
 
-def add_ffrf_body(mbs, model, fb: FFRFBody, static: bool) -> FFRFBody:
+def add_ffrf_body(mbs, model, fb: FFRFBody, static: bool, damping_factor: float = 1.0) -> FFRFBody:
     """Add ``fb`` to ``mbs`` (object, nodes, damping element); ``static``: no spin stiffening and no damping
     rotation term (the state the static solve looks for has no spin)."""
     import exudyn as exu
@@ -111,7 +111,7 @@ def add_ffrf_body(mbs, model, fb: FFRFBody, static: bool) -> FFRFBody:
     fb.object, fb.frame_node, fb.modal_node = (int(info["oFFRFreducedOrder"]), int(info["nRigidBody"]),
                                                int(info["nGenericODE2"]))
     fb.K_reduced = Kt
-    Dz = fb.body.beta * Kr
+    Dz = damping_factor * fb.body.beta * Kr
     fb.D_reduced = Dz
     m = Phi.shape[1]
     fb.damping_object = int(mbs.AddObject(eii.ObjectGenericODE2(

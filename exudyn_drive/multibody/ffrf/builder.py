@@ -19,8 +19,10 @@ for a deflection frozen in space contains Omega (e_1 - e_0), the spin times the 
 rotating damping the paper's linear coupling damping does not have. A skew rotational stiffness
 d Omega (e_x x theta) in the joint frame cancels it to first order (`spin_compensation`).
 
-The start is steady rolling, found by `steady` (the linear static state carried over into finite
-rotations, then settled with boosted non-rotating damping).
+``static=True`` builds the same drive for Exudyn's static solver: nothing spins (no spin stiffening
+or compensation), the creep is its static force f_0, the torque the steady one, a torsion gauge holds
+the free rolling mode, and a Jacobian-only mesh element tells Newton the mesh stiffness. Its solution,
+spun up (`steady`), is the start of the dynamic run.
 """
 from __future__ import annotations
 
@@ -37,10 +39,13 @@ from .basis import component_modes
 from .bodies import FFRFBody, add_ffrf_body
 from .cloud import point_cloud
 from .creep import WheelCreep, rolling_spin
-from .loads import BodyPoint, LoadHub, RigidFrame, add_loads, add_mesh_jacobian, add_motor_torque
+from .loads import (BodyPoint, LoadHub, RigidFrame, add_creep_jacobian, add_loads, add_mesh_jacobian,
+                    add_motor_torque)
 from .mesh import GeometricMesh
 from .options import FFRFOptions
 
+GAUGE_STIFFNESS = 1e7  # N m/rad, the static solve's hold on the rolling mode
+GAUGE_DAMPING = 2e5  # N m s/rad: about critical for the drive chain's rolling inertia on the gauge
 WHEEL_MASS = 100.0  # kg, taken out of the stator (the split is bookkeeping: the joint makes them one body)
 
 
@@ -80,7 +85,8 @@ class FFRFDriveBuilder:
     """Adds the finite-rotation drive to ``mbs``; ``build()`` returns its `DriveItems`."""
 
     def __init__(self, mbs, model: DriveModel, options: FFRFOptions, static: bool = False,
-                 torque: Callable[[float], float] | None = None, backlash: bool = True, creep: str = "linear"):
+                 torque: Callable[[float], float] | None = None, backlash: bool = True, creep: str = "linear",
+                 damping_factor: float = 1.0):
         import exudyn as exu
         import exudyn.itemInterface as eii
 
@@ -91,6 +97,7 @@ class FFRFDriveBuilder:
         self.omega_R, self.omega_W = rolling_spins(model)
         self.torque = torque or steady_torque(model)
         self.backlash, self.creep = backlash, creep
+        self.damping_factor = float(damping_factor)  # all damping scaled (the static build's relaxation)
         self.bodies: dict[str, FFRFBody] = {}
         self.body_of: dict[int, tuple[FFRFBody, int]] = {}  # paper node -> (body, FE index)
         self.rigid: dict[int, int] = {}   # paper node (17-20) -> ObjectRigidBody
@@ -116,6 +123,8 @@ class FFRFDriveBuilder:
         self.add_couplings()
         self.add_track_masses()
         self.add_loads()
+        if self.static:
+            self.add_gauge()
         return self.items
 
     # ---- flexible bodies ----
@@ -137,7 +146,7 @@ class FFRFDriveBuilder:
             modes = component_modes(self.model, body, self.opt.modes_of(body.name))
             fb = FFRFBody(name=body.name, body=body, cloud=point_cloud(body.shaft, self._arms(body, A0)), modes=modes,
                           origin=origin, A0=A0, spin=spins[body.name])
-            add_ffrf_body(self.mbs, self.model, fb, self.static)
+            add_ffrf_body(self.mbs, self.model, fb, self.static, self.damping_factor)
             self.bodies[body.name] = fb
             self.items.objects[body.name] = fb.object
             self.items.types[body.name] = "ObjectFFRFreducedOrder"
@@ -224,7 +233,7 @@ class FFRFDriveBuilder:
             a, b = c.node_a, c.node_b
             if a in self.body_of and b in self.body_of and self.body_of[a][0] is self.body_of[b][0]:
                 continue  # internal (packet springs): in the body's stiffness
-            k, d = np.asarray(c.stiffness, dtype=float), np.asarray(c.damping, dtype=float)
+            k, d = np.asarray(c.stiffness, dtype=float), self.damping_factor * np.asarray(c.damping, dtype=float)
             F = np.asarray(c.frame)
             if GROUND in (a, b) and not np.any(k[3:]) and not np.any(d[3:]) and np.allclose(F, np.eye(3)):
                 m0, _ = self.marker(f"{c.name}_0", b, c.point, False, c.name)
@@ -276,15 +285,32 @@ class FFRFDriveBuilder:
         wheels, markers = [], {"wheel": self.items.markers["gearbox_wheel"], "stator": self.items.markers["stator_centre"]}
         for ct in m.contacts:
             fb, k = self.body_of[ct.node]
-            wheels.append((ct.node, BodyPoint(mbs, fb, k), WheelCreep(ct, law, static=self.static)))
+            wc = WheelCreep(ct, law, static=self.static)
+            wc.boost = self.damping_factor
+            wheels.append((ct.node, BodyPoint(mbs, fb, k), wc))
             markers[f"wheel_{ct.node}"] = fb.rings[k]
         fb16, k16 = self.body_of[16]
         markers["pinion"] = fb16.rings[k16]
+        mesh.damping_boost = self.damping_factor
         self.hub = LoadHub(mbs, mesh, BodyPoint(mbs, fb16, k16), RigidFrame(mbs, self.items.nodes[19]),
                            RigidFrame(mbs, self.items.nodes[20]), wheels)
         add_loads(self, self.hub, markers)
-        if self.opt.mesh_jacobian:
+        if self.opt.load_jacobians:  # Jacobian-only elements: Newton sees the mesh stiffness and creep damping
             add_mesh_jacobian(self, self.hub, [fb16.frame_node, fb16.modal_node, self.items.nodes[19],
                                                self.items.nodes[20]])
+            fw = self.bodies["wheelset"]
+            add_creep_jacobian(self, self.hub, [fw.frame_node, fw.modal_node])
         torque_markers = {n: self.body_of[n][0].rings[self.body_of[n][1]] for n in dofs.PACKET_NODES}
         add_motor_torque(self, self.torque, torque_markers, self.items.markers["stator_centre"])
+
+    def add_gauge(self) -> None:
+        """A torsion spring from the ground to wheel 28 for the static solve: the rolling mode is free, the
+        steady loads are balanced on it (eq. 33), so the gauge carries only their imbalance."""
+        eii = self.eii
+        fb, k = self.body_of[dofs.WHEEL_NODES[0]]
+        mg = self.add_marker("static_gauge_ground", eii.MarkerBodyRigid(
+            bodyNumber=self.items.ground, localPosition=list(map(float, self.geom.positions[dofs.WHEEL_NODES[0]]))))
+        K, D = np.zeros((6, 6)), np.zeros((6, 6))
+        K[3, 3], D[3, 3] = GAUGE_STIFFNESS, GAUGE_DAMPING
+        self.add_object("static_gauge", eii.ObjectConnectorRigidBodySpringDamper(
+            name="static_gauge", markerNumbers=[mg, fb.rings[k]], stiffness=K.tolist(), damping=D.tolist()))

@@ -28,7 +28,7 @@ class WheelCreep:
 
     def __init__(self, contact: CreepContact, law: AdhesionLaw | None, static: bool = False):
         self.contact, self.law, self.static = contact, law, static
-        self.spin = rolling_spin(contact)
+        self.spin = 0.0 if static else rolling_spin(contact)
         self.f_static = [float(v) for v in contact.applied_static_load]
         self.B = contact.B_bar
         self.boost = 1.0  # extra damping B_bar (boost - 1) while settling (zero in steady rolling)
@@ -41,10 +41,11 @@ class WheelCreep:
         return np.array([float(v[0]), float(v[1]), float(v[2]), rates[0] - self.spin, rates[1], rates[2]])
 
     def forces(self, A, v, w) -> list[float]:
-        """(6,) force and moment on the wheel (S components); the static f_0 in a static solve."""
-        if self.static:
-            return self.f_static
+        """(6,) force and moment on the wheel (S components); in the static build (nothing spins) the static
+        f_0 with the linear creep damping on the wheel's velocities (it damps the relaxation)."""
         dev = self.deviation_velocities(A, v, w)
+        if self.static:
+            return [float(x) for x in self.f_static - self.boost * (self.B @ dev)]
         f = self.contact.forces(dev, self.law)
         if self.boost != 1.0:
             f = f - (self.boost - 1.0) * (self.B @ dev)

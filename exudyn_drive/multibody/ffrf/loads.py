@@ -256,7 +256,7 @@ class MeshJacobian:
         k = st.k if st is not None else self.hub.mesh.k_G
         if self.hub.mesh.backlash and st is not None and -self.hub.mesh.u_G <= st.delta < 0.0:
             k = 0.0
-        return (fODE2 * k + fODE2_t * self.hub.mesh.b_G) * np.outer(g, g)
+        return (fODE2 * k + fODE2_t * self.hub.mesh.b_G * self.hub.mesh.damping_boost) * np.outer(g, g)
 
 
 def add_mesh_jacobian(builder, hub: LoadHub, nodes: list[int]) -> int:
@@ -274,3 +274,45 @@ def add_mesh_jacobian(builder, hub: LoadHub, nodes: list[int]) -> int:
     return builder.add_object("gear_mesh_jacobian", eii.ObjectGenericODE2(
         name="gear_mesh_jacobian", nodeNumbers=nodes, massMatrix=Z, stiffnessMatrix=Z, dampingMatrix=Z,
         jacobianUserFunction=mj.jacobian))
+
+
+class CreepJacobian:
+    """Jacobian-only element of the creep forces: sum over the wheels of G^T B G, G = d(deviation velocities) /
+    dq' over the wheelset frame and modes (finite differences at each Jacobian update), B the creep damping at
+    the current creepage. It adds no force."""
+
+    def __init__(self, mbs, hub: LoadHub, nodes: list[int], eps: float = 1e-6):
+        self.mbs, self.hub, self.nodes, self.eps = mbs, hub, nodes, eps
+        self.ltg = None
+
+    def jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        if self.ltg is None:
+            self.ltg = np.array([int(i) for n in self.nodes for i in self.mbs.systemData.GetNodeLTGODE2(n)])
+        sd = self.mbs.systemData
+        qa, qt = np.array(sd.GetODE2Coordinates()), np.array(sd.GetODE2Coordinates_t())
+        J = np.zeros((self.ltg.size, self.ltg.size))
+        for _, point, creep in self.hub.wheels:
+            def dev(v):
+                _, R, vel, w = point.evaluate(qa, v)
+                return creep.deviation_velocities(R, vel, w)
+
+            d0 = dev(qt)
+            G = np.zeros((6, self.ltg.size))
+            for j, i in enumerate(self.ltg):
+                v = qt.copy()
+                v[i] += self.eps
+                G[:, j] = (dev(v) - d0) / self.eps
+            B = creep.contact.B_bar if creep.law is None else creep.contact.damping_at(d0, creep.law)
+            J += G.T @ (creep.boost * B) @ G
+        return fODE2_t * J
+
+
+def add_creep_jacobian(builder, hub: LoadHub, nodes: list[int]) -> int:
+    """The `CreepJacobian` element (an ObjectGenericODE2 without mass, stiffness, damping or force)."""
+    n = sum(len(builder.mbs.GetNode(nd)["referenceCoordinates"]) for nd in nodes)
+    Z = np.zeros((n, n))
+    cj = CreepJacobian(builder.mbs, hub, nodes)
+    builder.creep_jacobian = cj
+    return builder.add_object("creep_jacobian", builder.eii.ObjectGenericODE2(
+        name="creep_jacobian", nodeNumbers=nodes, massMatrix=Z, stiffnessMatrix=Z, dampingMatrix=Z,
+        jacobianUserFunction=cj.jacobian))

@@ -17,7 +17,7 @@ class FFRFOptions:
     """modes: body name -> number of component modes (an int sets every body)."""
 
     modes: dict = field(default_factory=lambda: dict(MODES_DEFAULT))
-    mesh_jacobian: bool = True
+    load_jacobians: bool = True  # Jacobian-only elements for the mesh and creep loads (Newton's convergence)
 
     @classmethod
     def from_value(cls, value) -> "FFRFOptions":

@@ -143,3 +143,24 @@ def current_state(mbs, nodes) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     ovt = exu.OutputVariableType
     return {n: (np.atleast_1d(np.asarray(mbs.GetNodeOutput(n, ovt.Coordinates), dtype=float)).copy(),
                 np.atleast_1d(np.asarray(mbs.GetNodeOutput(n, ovt.Coordinates_t), dtype=float)).copy()) for n in nodes}
+
+
+def spin_up(builder, coords: dict[int, np.ndarray]) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Steady rolling from a static (non-spinning) configuration: every part spins about its own axis at its
+    steady spin, the deflections frozen in space (modal rates -Omega L_z zeta), the stator at rest."""
+    mbs = builder.mbs
+    out = {n: (np.asarray(c, dtype=float), np.zeros(np.size(c))) for n, c in coords.items()}
+
+    def spin(node, omega):
+        ref = np.asarray(mbs.GetNodeParameter(node, "referenceCoordinates"), dtype=float)
+        c = out[node][0]
+        out[node] = (c, np.concatenate([np.zeros(3), ep_rates(ref[3:7] + c[3:7], np.array([omega, 0.0, 0.0]))]))
+
+    for fb in builder.bodies.values():
+        spin(fb.frame_node, fb.spin)
+        z = out[fb.modal_node][0]
+        out[fb.modal_node] = (z, -fb.spin * fb.modes.L_z @ z)
+    for node in (17, 18):
+        spin(builder.items.nodes[node], builder.omega_R)
+    spin(builder.items.nodes[19], builder.omega_W)
+    return out

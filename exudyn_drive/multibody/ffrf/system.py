@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...drive import dofs
 from ...drive.model import DriveModel
 from ..items import DriveItems
 from ..options import BuildOptions
@@ -19,8 +21,11 @@ from ..system import ExudynDrive
 from .builder import FFRFDriveBuilder, fault_torque, rolling_spins, steady_torque
 from .options import FFRFOptions, SPECTRAL_RADIUS
 from .paper_map import paper_coordinates
-from .steady import apply_state, current_state, initial_state
+from .steady import apply_state, current_state, initial_state, spin_up
 
+# the static configuration by dynamic relaxation: chunks of RELAX_S at the step RELAX_H, all damping x RELAX_DAMPING,
+# until the mesh force moves less than RELAX_TOL (relative) over the second half of a chunk
+RELAX_S, RELAX_H, RELAX_DAMPING, RELAX_TOL, RELAX_CHUNKS = 0.2, 0.01, 20.0, 1e-10, 40
 SETTLE_DEFAULT = 0.04  # s of settling with boosted non-rotating damping (docs/ffrf.md, check (a))
 SETTLE_BOOST = {"structure": 30.0, "couplings": 30.0, "silent_blocks": 5.0, "creep": 1.0, "mesh": 1.0}
 
@@ -158,9 +163,55 @@ def settle(drive: "FFRFDrive", duration: float, h: float, boost: dict | None = N
             "mesh_force_end_N": float(F[-1]), "mesh_force_spread_last_tenth_rel": float(np.ptp(F) / abs(F[-1]))}
 
 
+def static_configuration(model: DriveModel, options: BuildOptions, q_start: np.ndarray) -> tuple[dict, dict]:
+    """The finite-rotation drive's static equilibrium under the steady loads, nothing spinning (Exudyn's static
+    solver on the ``static`` build, started from q_start carried into finite rotations): node -> coordinates,
+    and what the solve reported (gauge torque: the loads' imbalance on the rolling mode)."""
+    import exudyn as exu
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    b = FFRFDriveBuilder(mbs, model, FFRFOptions.from_value(options.ffrf_modes), static=True,
+                         torque=steady_torque(model), backlash=options.mesh == "backlash", creep=options.creep,
+                         damping_factor=RELAX_DAMPING)
+    b.build()
+    mbs.Assemble()
+    apply_state(mbs, {n: (c, 0.0 * v) for n, (c, v) in initial_state(b, q_start).items()})  # at rest
+    off = np.zeros(6)
+    off[3] = q_start[dofs.index(f"phi_{dofs.WHEEL_NODES[0]}")]  # the gauge holds the chain where it starts
+    mbs.SetObjectParameter(b.items.objects["static_gauge"], "offset", off.tolist())
+    mbs.SetPreStepUserFunction(b.hub.pre_step)
+    mbs.SetPostStepUserFunction(b.hub.post_step)
+    mbs.Assemble()
+    b.hub.pre_step(mbs, 0.0)
+    # dynamic relaxation: large steps with full numerical dissipation (spectral radius 0) kill every
+    # vibration within a few steps; nothing spins, so the kept Jacobian stays valid
+    from .run import settings
+
+    chunks, change = 0, np.inf
+    while chunks < RELAX_CHUNKS and change > RELAX_TOL:  # until the mesh force has stopped moving
+        sim = settings(RELAX_S, RELAX_H, RELAX_S, chunks * RELAX_S, spectral_radius=0.0)
+        sim.timeIntegration.newton.relativeTolerance = 1e-10
+        b.hub.record.clear()
+        with contextlib.redirect_stdout(io.StringIO()):
+            ok = mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True)
+        F = b.hub.recorded()[:, 3]
+        change = float(np.ptp(F[len(F) // 2:]) / abs(F[-1]))
+        chunks += 1
+    b.hub.update(0.0)
+    gauge = float(np.asarray(mbs.GetObjectOutput(b.items.objects["static_gauge"],
+                                                 exu.OutputVariableType.TorqueLocal))[0])
+    state = current_state(mbs, range(mbs.systemData.NumberOfNodes()))
+    speed = max(float(np.abs(v).max()) for _, v in state.values())
+    return {n: c for n, (c, _) in state.items()}, {
+        "converged": bool(ok) and change <= RELAX_TOL, "relaxation_s": chunks * RELAX_S, "relaxation_h_s": RELAX_H,
+        "mesh_force_change_last_half_chunk_rel": change, "largest_rate_left": speed,
+        "mesh_force_N": b.hub.state.force, "gauge_torque_Nm": gauge, "steady_torque_Nm": model.torque.M_steady}
+
+
 def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.ndarray | None = None,
                fault: bool = True, torque_scale: float = 1.0, settle_s: float = SETTLE_DEFAULT,
-               h: float = 1e-5) -> FFRFDrive:
+               h: float = 1e-5, static: bool = True) -> FFRFDrive:
     """A new system with the finite-rotation drive in steady rolling around q0 (default: the static state),
     settled for ``settle_s`` [s] at the step h; assembled. The run's t = 0 (the fault, eq. 34) is solver time
     ``drive.t_fault = settle_s``."""
@@ -172,7 +223,12 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
     b = add_ffrf_drive(mbs, model, opt, torque_law(model, fault and opt.torque, torque_scale, settle_s))
     mbs.Assemble()
     q_start = model.static_state if q0 is None else np.asarray(q0, dtype=float)
-    apply_state(mbs, initial_state(b, q_start))
+    if static:
+        coords, static_info = static_configuration(model, opt, q_start)
+        apply_state(mbs, spin_up(b, coords))
+    else:
+        static_info = {}
+        apply_state(mbs, initial_state(b, q_start))
     mbs.SetPreStepUserFunction(b.hub.pre_step)
     mbs.SetPostStepUserFunction(b.hub.post_step)
     mbs.Assemble()
@@ -181,5 +237,6 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
     drive = FFRFDrive(model=model, SC=SC, mbs=mbs, items=b.items, options=opt, P=np.zeros((0, 0)),
                       R=np.zeros((0, 0)), builder=b, bodies=b.bodies, hub=b.hub, omega_R=om_R, omega_W=om_W,
                       t_fault=float(settle_s), q_start=q_start)
-    drive.settle = settle(drive, settle_s, h)
+    b.items.ffrf_drive = drive  # graphics.add_graphics(mbs, model, items) finds the drive here
+    drive.settle = {"static": static_info, **settle(drive, settle_s, h)}
     return drive
