@@ -26,6 +26,7 @@ REFERENCE = {  # case -> the exact-propagator case it is compared with
     "exudyn_full_python_mesh": "exact_full_100khz", "exudyn_full_dense": "exact_full_100khz",
     "exudyn_full_linear": "exact_full_100khz", "exudyn_m80": "exact_m80",
     "sweep_400_1_worker": "exact_m80", "sweep_400_2_workers": "exact_m80",
+    "exudyn_ffrf": "exact_full_100khz",
 }
 
 
@@ -71,6 +72,26 @@ def sweep_cases(quick: bool) -> dict[str, Callable[[], object]]:
     return out
 
 
+# ---- the finite-rotation drive (multibody/ffrf/): one run (a 0.2 s event costs minutes), and its time over the
+# small-rotation Exudyn model's (exudyn_full) measured in the same process; the target is at most 5 ----
+FFRF_REFERENCE = "exudyn_full"
+
+
+def ffrf_cases(model: DriveModel, t_end: float) -> dict[str, Callable[[], object]]:
+    return {"exudyn_ffrf": lambda: simulate(model, "exudyn", t_end=t_end, h=1e-5, bodies="ffrf")}
+
+
+def add_ffrf_rows(table: dict, model: DriveModel, t_end: float, progress) -> None:
+    """The FFRF row: median_s of one run (after a warm-up of its build), ratio_to_exudyn_full."""
+    for name, fn in ffrf_cases(model, t_end).items():
+        table[name] = {"median_s": _median_time(fn, 1)}
+        ref = table.get(FFRF_REFERENCE, {}).get("median_s")
+        table[name]["ratio_to_exudyn_full"] = table[name]["median_s"] / ref if ref else None
+        if progress:
+            progress(f"  {name:28s} {table[name]['median_s']:8.3f} s")
+# ---- end of the finite-rotation block ----
+
+
 def run_bench(quick: bool = False, repeats: int | None = None, progress: Callable[[str], None] | None = print) -> dict:
     """{case: {median_s, ratio_to_exact}} plus peak memory; quick: 0.05 s events, one repeat."""
     repeats = repeats or (1 if quick else 3)
@@ -86,6 +107,8 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
         table[name] = {"median_s": float(fn())}
         if progress:
             progress(f"  {name:28s} {table[name]['median_s']:8.3f} s")
+    if not quick:  # finite-rotation block (minutes; not in the quick CI bench)
+        add_ffrf_rows(table, model, t_end, progress)
     for name, row in table.items():
         ref = table.get(REFERENCE.get(name, ""), {}).get("median_s")
         row["ratio_to_exact"] = row["median_s"] / ref if ref else None
@@ -99,14 +122,17 @@ def format_table(result: dict) -> str:
              f"{'case':30s} {'median [s]':>11s} {'ratio to exact':>15s}  compared with"]
     for name, row in result["cases"].items():
         ratio = "" if row["ratio_to_exact"] is None else f"{row['ratio_to_exact']:.2f}"
-        lines.append(f"{name:30s} {row['median_s']:11.3f} {ratio:>15s}  {REFERENCE.get(name, '')}")
+        extra = (f"; {row['ratio_to_exudyn_full']:.1f} x exudyn_full" if row.get("ratio_to_exudyn_full") else "")
+        lines.append(f"{name:30s} {row['median_s']:11.3f} {ratio:>15s}  {REFERENCE.get(name, '')}{extra}")
     return "\n".join(lines)
 
 
 def write_json(result: dict, path: Path) -> None:
     from .files import write_atomic
 
-    flat = {k: {"median_s": v["median_s"], "ratio_to_exact": v["ratio_to_exact"]} for k, v in result["cases"].items()}
+    flat = {k: {"median_s": v["median_s"], "ratio_to_exact": v["ratio_to_exact"],
+                **({"ratio_to_exudyn_full": v["ratio_to_exudyn_full"]} if "ratio_to_exudyn_full" in v else {})}
+            for k, v in result["cases"].items()}
     flat["sweep_400"] = flat.get("sweep_400_2_workers", {"median_s": None, "ratio_to_exact": None})
     write_atomic(Path(path), json.dumps({**flat, "_meta": {k: v for k, v in result.items() if k != "cases"}},
                                          indent=2))

@@ -20,23 +20,22 @@ class FFRFOptions:
     load_jacobians: bool = True  # Jacobian-only elements for the mesh and creep loads (Newton's convergence)
 
     @classmethod
-    def from_value(cls, value) -> "FFRFOptions":
+    def from_value(cls, value, load_jacobians: bool = True) -> "FFRFOptions":
         """From BuildOptions.ffrf_modes: None (defaults), an int (every body) or a dict (some bodies)."""
         if value is None:
-            return cls()
+            return cls(load_jacobians=load_jacobians)
         if isinstance(value, bool) or not isinstance(value, (int, dict)):
             raise DriveInputError(f"ffrf_modes = {value!r}: expected an int or a dict body -> int with bodies {BODIES}")
         modes = dict(MODES_DEFAULT)
         if isinstance(value, int):
-            modes = {b: value for b in BODIES}
-        else:
-            for key, n in value.items():
-                if key not in BODIES:
-                    raise DriveInputError(f"ffrf_modes[{key!r}]: expected a body of {BODIES}")
-                if isinstance(n, bool) or not isinstance(n, int):
-                    raise DriveInputError(f"ffrf_modes[{key!r}] = {n!r}: expected a number of component modes (int)")
-                modes[key] = n
-        return cls(modes)
+            return cls({b: value for b in BODIES}, load_jacobians)
+        for key, n in value.items():
+            if key not in BODIES:
+                raise DriveInputError(f"ffrf_modes[{key!r}]: expected a body of {BODIES}")
+            if isinstance(n, bool) or not isinstance(n, int):
+                raise DriveInputError(f"ffrf_modes[{key!r}] = {n!r}: expected a number of component modes (int)")
+            modes[key] = n
+        return cls(modes, load_jacobians)
 
     def modes_of(self, body: str) -> int:
         return int(self.modes[body])

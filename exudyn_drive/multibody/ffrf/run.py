@@ -74,7 +74,7 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
              fault: bool = True, torque_scale: float = 1.0, spectral_radius: float = SPECTRAL_RADIUS,
              q0: np.ndarray | None = None, before_solve: Callable | None = None, simulation_settings=None,
              verbose: bool = False, exudyn_sensor_dir: str | Path | None = None, solution_file=None,
-             graphics: bool | float = False) -> RunResult:
+             graphics: bool | float = False, load_jacobians: bool = True) -> RunResult:
     """The fault on the finite-rotation drive (``bodies="ffrf"``): steady rolling, settled, then the torque
     of eq. (33)-(34) from t = 0 (``fault=False``: steady rolling on; ``torque_scale``: the torque's change
     scaled, for the small-amplitude check). Output every ``output_step``; q, qd in paper coordinates."""
@@ -85,7 +85,8 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
         raise DriveInputError(f"settle_s = {settle_s}: expected a settling time >= 0 in s")
     wall0 = time.perf_counter()
     opt = BuildOptions(mesh=mesh, creep=creep, bodies="ffrf", ffrf_modes=ffrf_modes)
-    drive = build_ffrf(model, opt, q0=q0, fault=fault, torque_scale=torque_scale, settle_s=settle_s, h=h)
+    drive = build_ffrf(model, opt, q0=q0, fault=fault, torque_scale=torque_scale, settle_s=settle_s, h=h,
+                       load_jacobians=load_jacobians)
     t_settled = time.perf_counter()
     add_coordinate_record(drive)
     paper = add_paper_sensors(drive, exudyn_sensor_dir)

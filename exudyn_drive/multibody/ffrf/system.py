@@ -38,10 +38,11 @@ def torque_law(model: DriveModel, fault: bool = True, scale: float = 1.0, t_faul
     return lambda t, ops: ops.where(t < ops.const(t_fault), steady(t, ops), f(t - ops.const(t_fault), ops))
 
 
-def add_ffrf_drive(mbs, model: DriveModel, options: BuildOptions, torque=None) -> FFRFDriveBuilder:
+def add_ffrf_drive(mbs, model: DriveModel, options: BuildOptions, torque=None,
+                   load_jacobians: bool = True) -> FFRFDriveBuilder:
     """Add the finite-rotation drive to ``mbs`` (items in ``builder.items``); call Assemble() afterwards and
     start it with `start_rolling`."""
-    b = FFRFDriveBuilder(mbs, model, FFRFOptions.from_value(options.ffrf_modes),
+    b = FFRFDriveBuilder(mbs, model, FFRFOptions.from_value(options.ffrf_modes, load_jacobians),
                          torque=torque or torque_law(model, fault=options.torque),
 
                          backlash=options.mesh == "backlash", creep=options.creep)
@@ -211,7 +212,7 @@ def static_configuration(model: DriveModel, options: BuildOptions, q_start: np.n
 
 def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.ndarray | None = None,
                fault: bool = True, torque_scale: float = 1.0, settle_s: float = SETTLE_DEFAULT,
-               h: float = 1e-5, static: bool = True) -> FFRFDrive:
+               h: float = 1e-5, static: bool = True, load_jacobians: bool = True) -> FFRFDrive:
     """A new system with the finite-rotation drive in steady rolling around q0 (default: the static state),
     settled for ``settle_s`` [s] at the step h; assembled. The run's t = 0 (the fault, eq. 34) is solver time
     ``drive.t_fault = settle_s``."""
@@ -220,7 +221,7 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
     opt = options or BuildOptions(bodies="ffrf")
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    b = add_ffrf_drive(mbs, model, opt, torque_law(model, fault and opt.torque, torque_scale, settle_s))
+    b = add_ffrf_drive(mbs, model, opt, torque_law(model, fault and opt.torque, torque_scale, settle_s), load_jacobians)
     mbs.Assemble()
     q_start = model.static_state if q0 is None else np.asarray(q0, dtype=float)
     if static:
