@@ -127,6 +127,10 @@ def test_killed_process_resumes_without_loss(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     cases_dir = tmp_path / "cases"
+
+    def written():  # finished case files, not the temporary file of a write in progress
+        return [p for p in cases_dir.glob("*.json") if not p.name.startswith(TMP_PREFIX)]
+
     deadline = time.time() + 60
     try:
         while time.time() < deadline and proc.poll() is None:
