@@ -230,10 +230,8 @@ def add_graphics(mbs, model: DriveModel, items: DriveItems, scale: float = 1.0, 
     import exudyn.itemInterface as eii
 
     ffrf = getattr(items, "ffrf_drive", None)
-    if ffrf is not None:  # the finite-rotation drive: drawn turning (multibody/ffrf/graphics.py)
-        from .ffrf.graphics import add_ffrf_graphics
-
-        return add_ffrf_graphics(ffrf, scale, relative_to, colours, tiles)
+    if ffrf is not None:  # the finite-rotation drive draws itself turning (multibody/ffrf/graphics.py)
+        return ffrf.add_graphics(scale, relative_to, colours, tiles)
     g = DriveGraphics(mbs, model, items, scale, relative_to, colours, tiles, without_rolling)
     g.ground = int(mbs.AddObject(eii.ObjectGround(
         name="drive_graphics", referencePosition=[0.0, 0.0, 0.0],

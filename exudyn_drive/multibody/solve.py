@@ -22,8 +22,6 @@ setting can be changed (`settings.solver_settings`); ``verbose`` shows Exudyn's 
 """
 from __future__ import annotations
 
-import contextlib
-import io
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -39,26 +37,10 @@ from .divergence import energy_growth_stop
 from .events import EventTracker
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals
 from .settings import solver_settings
+from .solve_steps import _check_run, _solve, solver_statistics, write_solution_file
 from .system import ExudynDrive, build_exudyn
 
 SOLVER_NAME = "exudyn-generalized-alpha"
-
-
-def solver_statistics(mbs) -> dict:
-    """What the dynamic solver reports after a run (steps, Newton iterations, Jacobians, timers)."""
-    solver = mbs.sys.get("dynamicSolver")
-    if solver is None:
-        return {}
-    out = {key: int(getattr(solver.it, key)) for key in
-           ("currentStepIndex", "newtonStepsCount", "newtonJacobiCount", "rejectedModifiedNewtonSteps",
-            "discontinuousIterationsCount") if hasattr(solver.it, key)}
-    timer = solver.timer
-    out["solver_total_s"] = float(timer.total)
-    for key in ("factorization", "newtonIncrement", "ODE2RHS", "jacobianODE2", "massMatrix", "python",
-                "writeSolution", "postNewton", "errorEstimator", "integrationFormula", "overhead"):
-        if hasattr(timer, key):
-            out[f"timer_{key}_s"] = float(getattr(timer, key))
-    return out
 
 
 def static_residual(drive: ExudynDrive) -> float:
@@ -83,41 +65,6 @@ def collect(drive: ExudynDrive) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     for (s, idx, vel), d in zip(drive.sensors, data):
         (qd if vel else q)[idx, :] = d[:nt, 1:].T
     return t, drive.to_paper(q), drive.to_paper(qd)
-
-
-def write_solution_file(sim, path: str | Path, period: float) -> None:
-    """Exudyn's solution file for its SolutionViewer: binary, coordinates (no velocities), every ``period``."""
-    f = sim.solution.file
-    f.write, f.name, f.writePeriod, f.binary = True, str(path), float(period), True
-    f.export.velocities = f.export.accelerations = False
-
-
-def _check_run(t_end: float, h: float, output_step: float) -> None:
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise DriveInputError(f"t_end = {t_end}: expected a positive duration in s")
-    if not (np.isfinite(h) and 0 < h <= t_end):
-        raise DriveInputError(f"h = {h}: expected a time step in s with 0 < h <= t_end")
-    if not (np.isfinite(output_step) and output_step >= h):
-        raise DriveInputError(f"output_step = {output_step}: expected an output step in s >= h")
-
-
-def _solve(drive: ExudynDrive, sim, verbose: bool) -> tuple[bool, str]:
-    """SolveDynamic; a solver failure ends the run (incomplete, with Exudyn's message), anything else
-    (a bug in a user function: Exudyn's ModelError) is raised."""
-    import exudyn as exu
-
-    buf = io.StringIO()
-    quiet = contextlib.nullcontext() if verbose else contextlib.redirect_stdout(buf)
-    try:
-        with quiet:
-            ok = bool(drive.mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha, storeSolver=True))
-    except exu.SolverError as e:  # Newton failed, the step could not be completed
-        return False, f"Exudyn solver failed: {e}; " + " ".join(buf.getvalue().split())[-300:]
-    except exu.ModelError as e:  # raised in a Python user function: a bug, unless it is Ctrl-C arriving there
-        if "KeyboardInterrupt" not in str(e):
-            raise
-        return False, "interrupted (Ctrl-C during a Python user function of the solve)"
-    return ok, "" if ok else "Exudyn solver did not finish: " + " ".join(buf.getvalue().split())[-300:]
 
 
 def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: float = 1e-5,

@@ -8,8 +8,6 @@ Omega h per step, so the kept Jacobian goes stale and each step needs several Ne
 """
 from __future__ import annotations
 
-import contextlib
-import io
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -17,36 +15,20 @@ from typing import Callable
 
 import numpy as np
 
-from ...drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent, mesh_regime
+from ...drive.gear import CONTACT, GAP, MeshEvent, mesh_regime
 from ...drive.model import DriveModel
 from ...drive.ops import SCALAR
 from ...errors import DriveInputError
 from ...results import RunResult
+from ..divergence import energy_growth_stop
 from ..options import BuildOptions
-from ..settings import apply_changes, default_settings
+from ..settings import default_settings
 from .options import SPECTRAL_RADIUS
+from .solver_settings import settings
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals, recorded_states, speed_signals
-from .system import SETTLE_DEFAULT, FFRFDrive, build_ffrf
+from .system import SETTLE_DEFAULT, build_ffrf
 
 SOLVER_NAME = "exudyn-generalized-alpha (FFRF, finite rotations)"
-NEWTON = {"relativeTolerance": 1e-8, "absoluteTolerance": 1e-10}
-
-
-def settings(duration: float, h: float, output_step: float, start: float = 0.0,
-             spectral_radius: float = SPECTRAL_RADIUS, verbose: bool = False, changes=None):
-    """Exudyn's settings of one FFRF solve from ``start`` over ``duration`` (dense LU, modified Newton)."""
-    import exudyn as exu
-
-    sim = default_settings(duration, h, output_step, spectral_radius, sparse=False, verbose=verbose)
-    ti = sim.timeIntegration
-    ti.startTime = float(start)
-    ti.endTime = float(start + duration)
-    ti.newton.relativeTolerance = NEWTON["relativeTolerance"]
-    ti.newton.absoluteTolerance = NEWTON["absoluteTolerance"]
-    sim.linearSolver.solverType = exu.LinearSolverType.EXUdense
-    if isinstance(changes, dict):
-        apply_changes(sim, changes)
-    return sim
 
 
 def events_from_record(rec: np.ndarray, u_G: float) -> list[MeshEvent]:
@@ -78,7 +60,7 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
     """The fault on the finite-rotation drive (``bodies="ffrf"``): steady rolling, settled, then the torque
     of eq. (33)-(34) from t = 0 (``fault=False``: steady rolling on; ``torque_scale``: the torque's change
     scaled, for the small-amplitude check). Output every ``output_step``; q, qd in paper coordinates."""
-    from ..solve import _check_run, _solve, solver_statistics, write_solution_file
+    from ..solve_steps import _check_run, _solve, solver_statistics, write_solution_file
 
     _check_run(t_end, h, output_step)
     if not (np.isfinite(settle_s) and settle_s >= 0):
@@ -123,6 +105,11 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
         k = int(np.argmin(finite))
         t, q, qd = t[:k], q[:, :k], qd[:, :k]
         ok, message = False, message or f"state not finite at t = {t[-1] if k else 0.0:.6g} s"
+    # the energy criterion of the other engines, on the paper coordinates (the deviation from rolling)
+    stop = energy_growth_stop(model, t, q, qd, mesh == "backlash", model.law if creep == "nonlinear" else None)
+    if stop is not None:  # energy grew beyond the work of the forces: keep the samples up to that one
+        t, q, qd = t[:stop[0] + 1], q[:, :stop[0] + 1], qd[:, :stop[0] + 1]
+        ok, message = False, message or stop[1]
     if ok and t.size and t[-1] < t_end - 0.5 * output_step:
         ok, message = False, f"Exudyn stopped at t = {t[-1]:.6g} s before t_end = {t_end} s"
     signals = {k: v[: t.size] for k, v in paper_sensor_signals(drive, paper, t).items()}

@@ -8,18 +8,16 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...drive import dofs
 from ...drive.model import DriveModel
-from ..items import DriveItems
 from ..options import BuildOptions
-from ..system import ExudynDrive
+from ..assembled import ExudynDrive
 from .builder import FFRFDriveBuilder, fault_torque, rolling_spins, steady_torque
-from .options import FFRFOptions, SPECTRAL_RADIUS
+from .options import FFRFOptions
 from .paper_map import paper_coordinates
 from .steady import apply_state, current_state, initial_state, spin_up
 
@@ -89,6 +87,13 @@ class FFRFDrive(ExudynDrive):
         """(q, qd) (187, nt) from node states {node: (coords (nt, n), coords_t (nt, n))} at times t."""
         return paper_coordinates(self, np.asarray(t, dtype=float), states)
 
+    def add_graphics(self, scale: float = 1.0, relative_to: str = "initial", colours: dict | None = None,
+                     tiles: int = 24):
+        """Draw the drive turning (`graphics.add_ffrf_graphics`); `multibody.graphics.add_graphics` calls it."""
+        from .graphics import add_ffrf_graphics
+
+        return add_ffrf_graphics(self, scale, relative_to, colours, tiles)
+
     def current_paper_state(self, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         st = current_state(self.mbs, self.state_nodes)
         q, qd = self.paper_state(np.array([t]), {n: (c[None, :], v[None, :]) for n, (c, v) in st.items()})
@@ -144,7 +149,7 @@ def settle(drive: "FFRFDrive", duration: float, h: float, boost: dict | None = N
     start (solver time ``duration`` = the run's t = 0), restore the damping."""
     import exudyn as exu
 
-    from .run import settings
+    from .solver_settings import settings
 
     mbs = drive.mbs
     if duration <= 0:
@@ -187,7 +192,7 @@ def static_configuration(model: DriveModel, options: BuildOptions, q_start: np.n
     b.hub.pre_step(mbs, 0.0)
     # dynamic relaxation: large steps with full numerical dissipation (spectral radius 0) kill every
     # vibration within a few steps; nothing spins, so the kept Jacobian stays valid
-    from .run import settings
+    from .solver_settings import settings
 
     chunks, change = 0, np.inf
     while chunks < RELAX_CHUNKS and change > RELAX_TOL:  # until the mesh force has stopped moving
