@@ -7,7 +7,8 @@ on the FFRF's component modes (plain, and with the wheel coupling and rolling sp
 the same creep law). Per signal: peaks, peak difference, RMS of the difference over the RMS of the
 linear signal; per run: first mesh opening, contact losses, back-flank contacts. Decomposition rows
 isolate single causes: truncation (reduced vs full), the paper's block-diagonal M and the spin of
-its gyroscopic terms (corrected vs plain reduced), the gyroscopic terms (with vs without).
+its gyroscopic terms (corrected vs plain reduced, and each alone on the full model), the gyroscopic
+terms (with vs without), the creep law.
 
 (d) The gear-force spectrum (every solver step) with k_G varying over the tooth pitch against the
 constant k_G: the line at the mesh frequency z_P Omega_R / (2 pi) and its sidebands at +-90 Hz (the
@@ -78,6 +79,10 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
         "matrix_reduced_corrected": _matrix_run(model, comparison_system(model, "backlash", bodies), t_end,
                                                 output_step, "FFRF modes, wheel coupling, rolling spins"),
         "exudyn_nonlinear_creep": simulate(model, "exudyn", "backlash", t_end, output_step, h=h, creep="nonlinear"),
+        "matrix_wheel_coupling": _matrix_run(model, comparison_system(model, "backlash", None, True, False), t_end,
+                                             output_step, "wheel coupling"),
+        "matrix_rolling_spins": _matrix_run(model, comparison_system(model, "backlash", None, False, True), t_end,
+                                            output_step, "rolling spins"),
     }
     rows = {
         "ffrf vs matrix (gyroscopic on)": compare(ffrf, runs["matrix_gyro"]),
@@ -90,6 +95,8 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
         "cause: truncation (matrix on the FFRF modes vs full)": compare(runs["matrix_reduced"], runs["matrix_gyro"]),
         "cause: wheel coupling and rolling spins (corrected vs plain, FFRF modes)": compare(
             runs["matrix_reduced_corrected"], runs["matrix_reduced"]),
+        "cause: wheel coupling alone (full matrix model)": compare(runs["matrix_wheel_coupling"], runs["matrix_gyro"]),
+        "cause: rolling spins alone (full matrix model)": compare(runs["matrix_rolling_spins"], runs["matrix_gyro"]),
         "cause: gyroscopic terms (matrix on vs off)": compare(runs["matrix_gyro"], runs["matrix_no_gyro"]),
         "cause: creep law (FFRF nonlinear vs linear creep)": compare(runs["ffrf_nonlinear_creep"], ffrf),
     }

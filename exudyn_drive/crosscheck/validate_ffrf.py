@@ -149,6 +149,7 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
     series = report.pop("_small_series", None)
     write_atomic(out / "report.json", json.dumps(report, indent=2, default=float))
+    write_signals(runs, out / "signals.npz")
     lines = [f"# The finite-rotation drive (FFRF) checked and measured ({report['parameters']} data)", "",
              f"s0 = {report['operating_point']['s0']:g}, v = {report['operating_point']['speed_kmh']:g} km/h, "
              f"h = {report['h']:g} s, t_end = {report['t_end']:g} s. Overall: "
@@ -160,3 +161,16 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
     lines += table_markdown(report)
     write_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_figures(report, runs, series, out / "figures")
+
+
+def write_signals(runs: dict, path: Path) -> None:
+    """Every run's time and paper signals (``<run>__t``, ``<run>__<signal>``) for later comparisons."""
+    from ..files import atomic_path
+    from .ffrf_table import signals_of
+
+    arrays = {}
+    for key, r in runs.items():
+        arrays[f"{key}__t"] = r.t
+        arrays.update({f"{key}__{k}": v for k, v in signals_of(r).items()})
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **arrays)
