@@ -113,6 +113,29 @@ def spectrum(run: RunResult) -> tuple[np.ndarray, np.ndarray]:
     return np.fft.rfftfreq(F.size, dt), A
 
 
+def line_amplitudes(t: np.ndarray, F: np.ndarray, f: float, harmonics=(1, 2, 3)) -> dict[int, float]:
+    """Least-squares amplitudes [N] of F(t) at the harmonics k f (mean and lines fitted together): exact for
+    a record of any length that holds those lines, where an FFT bin of a short record is not."""
+    cols = [np.ones_like(t)]
+    for k in harmonics:
+        cols += [np.cos(2 * np.pi * k * f * t), np.sin(2 * np.pi * k * f * t)]
+    c = np.linalg.lstsq(np.column_stack(cols), F, rcond=None)[0]
+    return {k: float(np.hypot(c[1 + 2 * i], c[2 + 2 * i])) for i, k in enumerate(harmonics)}
+
+
+def steady_mesh_line(run: RunResult, variation: float) -> dict:
+    """(d) in steady rolling (no fault): the gear force's lines at the mesh frequency z_P Omega_R / (2 pi) and
+    its harmonics with k_G varying, against the variation times the mean force."""
+    rec = run.drive.hub.recorded()
+    t, F = rec[:, 0], rec[:, 3]
+    f_m = float(run.model.params.gear.z_P * np.mean(run.exudyn_signals["rotor_speed"]) / (2 * np.pi))
+    amps = line_amplitudes(t, F, f_m)
+    mean = float(np.mean(F))
+    return {"variation": variation, "mesh_frequency_hz": f_m, "mean_force_N": mean,
+            "amplitudes_N": {f"{k} x mesh": a for k, a in amps.items()},
+            "first_line_over_variation_times_mean": amps[1] / (variation * mean) if variation else None}
+
+
 def spectrum_lines(base: RunResult, varied: RunResult, variation: float) -> dict:
     """(d): amplitudes near the mesh frequency and its sidebands, constant and varying k_G."""
     z_P = varied.model.params.gear.z_P
@@ -165,6 +188,12 @@ def table_markdown(report: dict) -> list[str]:
         for name in mv["lines"]["k_G(theta)"]:
             a, b = mv["lines"]["constant k_G"][name], mv["lines"]["k_G(theta)"][name]
             lines.append(f"| {name} | {b['f_hz']:.1f} | {a['amplitude_N']:.4g} | {b['amplitude_N']:.4g} |")
+        st = mv.get("steady")
+        if st:
+            lines += ["", f"steady rolling (no fault): mesh frequency {st['mesh_frequency_hz']:.1f} Hz, mean force "
+                      f"{st['mean_force_N']:.5g} N; least-squares line amplitudes "
+                      + ", ".join(f"{k} {v:.4g} N" for k, v in st["amplitudes_N"].items())
+                      + f"; first line / (a x mean force) = {st['first_line_over_variation_times_mean']:.3f}"]
     return lines
 
 
@@ -201,6 +230,10 @@ def write_figures(report: dict, runs: dict, series, fig_dir: Path) -> None:
         fig.tight_layout()
         fig.savefig(fig_dir / "b_small_fault.png", dpi=110)
         plt.close(fig)
+    if "ffrf_variation_steady" in runs:
+        rec = runs["ffrf_variation_steady"].drive.hub.recorded()
+        steady_line_figure(rec[:, 0], rec[:, 3], report["mesh_variation"]["steady"]["mesh_frequency_hz"],
+                           fig_dir / "d_steady_gear_force.png")
     if "ffrf_variation" in runs and "ffrf" in runs:
         fig, ax = plt.subplots(figsize=(8, 3.5))
         for key, label in (("ffrf", "constant k_G"), ("ffrf_variation", "k_G(theta)")):
@@ -215,3 +248,29 @@ def write_figures(report: dict, runs: dict, series, fig_dir: Path) -> None:
         fig.tight_layout()
         fig.savefig(fig_dir / "d_gear_force_spectrum.png", dpi=110)
         plt.close(fig)
+
+
+def steady_line_figure(t: np.ndarray, F: np.ndarray, f_m: float, path: Path) -> None:
+    """(d) in steady rolling: the gear force over time and its spectrum with the mesh harmonics marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a0, a1) = plt.subplots(2, 1, figsize=(8, 6))
+    a0.plot(1e3 * (t - t[0]), F, lw=0.7)
+    a0.set_xlabel("time from t = 0 [ms]")
+    a0.set_ylabel("gear mesh force [N]")
+    w = np.hanning(F.size)
+    A = 2.0 * np.abs(np.fft.rfft((F - F.mean()) * w)) / w.sum()
+    f = np.fft.rfftfreq(F.size, float(np.median(np.diff(t))))
+    a1.semilogy(f, np.maximum(A, 1e-2), lw=0.7, label="Hann window, whole record")
+    for k in (1, 2, 3):
+        a1.axvline(k * f_m, color="k", lw=0.5, ls=":")
+    a1.set_xlim(0, 4 * f_m)
+    a1.set_xlabel(f"frequency [Hz] (dotted: 1, 2, 3 x mesh frequency {f_m:.1f} Hz)")
+    a1.set_ylabel("gear mesh force amplitude [N]")
+    a1.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

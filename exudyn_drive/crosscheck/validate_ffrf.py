@@ -10,8 +10,9 @@
     Richardson extrapolation from h and h/2 (gate);
 (c) the full short circuit against the linear models: peaks, RMS differences, first opening and
     impact counts (informational: it is the measurement, `ffrf_table`);
-(d) the mesh stiffness varying over the tooth pitch: the gear-force spectrum, the mesh-frequency
-    line z_P Omega_R / 2 pi and its sidebands (informational).
+(d) the mesh stiffness varying over the tooth pitch: the gear-force spectrum of the fault, the
+    mesh-frequency line z_P Omega_R / 2 pi and its sidebands, and the clean line and its harmonics in
+    steady rolling (informational).
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from ..multibody.ffrf.system import SETTLE_DEFAULT
 from ..plots import PAPER_FIGURES
 from ..reference.exact import propagate_exact
 from .ffrf_reference import comparison_system
-from .ffrf_table import comparison_table, spectrum_lines
+from .ffrf_table import comparison_table, spectrum_lines, steady_mesh_line
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 TOL_DRIFT = 1e-6
@@ -134,6 +135,8 @@ def validate_ffrf(model: DriveModel, out_dir: str | Path | None = None, t_end: f
         mv = DriveModel.build(replace(p, gear=replace(p.gear, k_G_variation=variation)), s0=model.s0, speed=model.speed)
         runs["ffrf_variation"] = run_ffrf(mv, t_end=t_end, h=h, output_step=output_step, **kw)
         report["mesh_variation"] = spectrum_lines(runs["ffrf"], runs["ffrf_variation"], variation)
+        runs["ffrf_variation_steady"] = run_ffrf(mv, t_end=t_end, h=h, output_step=output_step, fault=False, **kw)
+        report["mesh_variation"]["steady"] = steady_mesh_line(runs["ffrf_variation_steady"], variation)
     report["checks"] = checks
     report["passed"] = all(c["pass"] for c in checks if c["gates"])
     report["wall_time_s"] = time.perf_counter() - wall0
