@@ -102,17 +102,17 @@ def comparison_rows(default: DriveModel, paper_like: DriveModel, backlash: RunRe
                     f"gear-force peak {100 * (peak80 / peak_full - 1):+.1f} %",
                     "reproduced" if same and abs(peak80 / peak_full - 1) < 0.01 else "different",
                     "error (39) of the linear model does not measure the gap dynamics: the modes that carry the "
-                    "mesh's free flight lie above m = 80; m = 100-120 reproduce the full model's events"))
+                    "mesh's free flight lie above m = 80; m = 120 keeps every back-flank contact, m = 160 every event"))
     first = backlash.event_summary()["first_mesh_opening_s"]
     rows.append(Row("first opening of the gear mesh", "about 0.08 s",
                     "none" if first is None else f"{first:.4f} s", "different",
                     "the oscillating torque (5 x steady, 90 Hz) opens the mesh in its first negative half-wave; "
                     "without it the mesh opens at 0.035 s; no torque data give 0.08 s here (docs/model.md sect. 12)"))
     r9 = _rms_ratio(backlash, linear, "gear_mesh_force")
-    r10 = _rms_ratio(backlash, linear, "silent_block_B_force")
-    p11 = abs(backlash.signal("ring_17_packet_torsion").values).max() / \
-        abs(linear.signal("ring_17_packet_torsion").values).max()
-    r12 = _rms_ratio(backlash, linear, "bearing_B2_radial_force")
+    r10 = _rms_ratio(backlash, linear, "silent_block_B_dynamic_force")
+    p11 = abs(backlash.signal("ring_17_packet_dynamic_torsion").values).max() / \
+        abs(linear.signal("ring_17_packet_dynamic_torsion").values).max()
+    r12 = _rms_ratio(backlash, linear, "bearing_B2_dynamic_radial_force")
     rows.append(Row("linear vs backlash: gear force differs much (Fig. 9)", "much",
                     f"RMS of the difference / RMS = {r9:.2f}", "reproduced" if r9 > 0.2 else "different"))
     rows.append(Row("linear vs backlash: silent block B differs much (Fig. 10)", "much",

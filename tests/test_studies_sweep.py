@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from exudyn_drive.files import is_own_name
 from exudyn_drive.studies.cases import Case, SweepConfig, case_id, case_spec, grid
 from exudyn_drive.studies.loadmap import evaluate_load
 from exudyn_drive.studies.store import read_csv, write_case
@@ -48,8 +49,8 @@ def _assert_same(rows_a, rows_b):
 
 def test_serial_rows_have_units_and_events(serial):
     row = serial.rows[0]
-    for col in ("speed [km/h]", "s0 [-]", "gear_mesh_force_peak [N]", "silent_block_B_force_peak [N]",
-                "bearing_B2_radial_force_peak [N]", "ring_17_packet_torsion_peak [rad]", "claw_clutch_torque_peak [N m]",
+    for col in ("speed [km/h]", "s0 [-]", "gear_mesh_force_peak [N]", "silent_block_B_dynamic_force_peak [N]",
+                "bearing_B2_dynamic_radial_force_peak [N]", "ring_17_packet_dynamic_torsion_peak [rad]", "claw_clutch_torque_peak [N m]",
                 "first_mesh_opening [s]", "impacts [-]", "back_flank_contacts [-]"):
         assert col in row
     assert all(r["complete [-]"] == 1 for r in serial.rows)
@@ -129,7 +130,7 @@ def test_killed_process_resumes_without_loss(tmp_path):
     cases_dir = tmp_path / "cases"
 
     def written():  # finished case files, not the temporary file of a write in progress
-        return [p for p in cases_dir.glob("*.json") if not p.name.startswith(TMP_PREFIX)]
+        return [p for p in cases_dir.glob("*.json") if not is_own_name(p.name)]
 
     deadline = time.time() + 60
     try:
