@@ -204,8 +204,8 @@ def write_figures(report: dict, runs: dict, series, fig_dir: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig_dir.mkdir(parents=True, exist_ok=True)
-    units = {"gear_mesh_force": "N", "silent_block_B_force": "N", "ring_17_packet_torsion": "rad",
-             "bearing_B2_radial_force": "N"}
+    units = {"gear_mesh_force": "N", "silent_block_B_dynamic_force": "N", "ring_17_packet_dynamic_torsion": "rad",
+             "bearing_B2_dynamic_radial_force": "N"}
     if "ffrf" in runs and "matrix_gyro" in runs:
         for name in PAPER_SIGNALS:
             fig, ax = plt.subplots(figsize=(8, 3.5))

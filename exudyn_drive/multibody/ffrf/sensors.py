@@ -62,16 +62,19 @@ def add_paper_sensors(drive, file_dir: str | Path | None = None) -> list[PaperSe
     for blk in "ABC":
         s = obj(f"silent_block_{blk}", ovt.Force)
         if blk == "B":
-            out += [PaperSensor(f"silent_block_B_force_{ax}", "N", (s,), lambda v, k=k: dyn(v[0][:, k]))
+            out += [PaperSensor(f"silent_block_B_dynamic_force_{ax}", "N", (s,), lambda v, k=k: dyn(v[0][:, k]))
                     for k, ax in enumerate("xyz")]
-        out.append(PaperSensor(f"silent_block_{blk}_force", "N", (s,),
+        out.append(PaperSensor(f"silent_block_{blk}_dynamic_force", "N", (s,),
                                lambda v: np.linalg.norm(v[0] - v[0][:1], axis=1)))
+        out.append(PaperSensor(f"silent_block_{blk}_total_force", "N", (s,), lambda v: np.linalg.norm(v[0], axis=1)))
     s = obj("bars_17_6", ovt.Rotation)
-    out.append(PaperSensor("ring_17_packet_torsion", "rad", (s,), lambda v: dyn(np.unwrap(v[0][:, 0]))))
+    out.append(PaperSensor("ring_17_packet_dynamic_torsion", "rad", (s,), lambda v: dyn(np.unwrap(v[0][:, 0]))))
+    out.append(PaperSensor("ring_17_packet_total_torsion", "rad", (s,), lambda v: np.unwrap(v[0][:, 0])))
     for brg in ("B1", "B2"):
         s = obj(f"bearing_{brg}", ovt.ForceLocal)
-        out.append(PaperSensor(f"bearing_{brg}_radial_force", "N", (s,),
+        out.append(PaperSensor(f"bearing_{brg}_dynamic_radial_force", "N", (s,),
                                lambda v: np.hypot(*(v[0][:, 1:3] - v[0][:1, 1:3]).T)))
+        out.append(PaperSensor(f"bearing_{brg}_total_radial_force", "N", (s,), lambda v: np.hypot(*v[0][:, 1:3].T)))
     for name in ("disc_clutch", "claw_clutch"):
         s = obj(name, ovt.TorqueLocal)
         out.append(PaperSensor(f"{name}_torque", "N m", (s,), lambda v: v[0][:, 0]))
