@@ -235,6 +235,6 @@ def test_condensed_backlash_run_finds_the_first_opening_and_returns_paper_coordi
 @needs_exudyn
 def test_bad_condensation_options_are_refused(model):
     with pytest.raises(ValueError, match="bodies"):
-        build_exudyn(model, bodies="ffrf")
+        build_exudyn(model, bodies="modal")  # not a body model (full, craig_bampton, ffrf)
     with pytest.raises(ValueError, match="hollow_shaft"):
         build_exudyn(model, bodies="craig_bampton", cb_modes=20)  # the hollow shaft has 18 interior coordinates
