@@ -47,6 +47,7 @@ REFERENCE = {  # case -> the exact-propagator case it is compared with
     "exudyn_full_python_mesh": "exact_full_100khz", "exudyn_full_dense": "exact_full_100khz",
     "exudyn_full_linear": "exact_full_100khz", "exudyn_m80": "exact_m80",
     "sweep_400_1_worker": "exact_m80", "sweep_400_2_workers": "exact_m80", "sweep_400_2_workers_unshared": "exact_m80",
+    "exudyn_ffrf": "exact_full_100khz",
     **{f"scipy_{m}_1e-{round(-np.log10(r))}": "exact_full_10khz" for m, r in SCIPY_RUNS},
 }
 ERROR_AGAINST = {  # case -> the exact solution its error is measured against (same mesh model)
@@ -158,6 +159,26 @@ def sweep_cases(quick: bool) -> dict[str, Callable[[], object]]:
     return out
 
 
+# ---- the finite-rotation drive (multibody/ffrf/): one run (a 0.2 s event costs minutes), and its time over the
+# small-rotation Exudyn model's (exudyn_full) measured in the same process; the target is at most 5 ----
+FFRF_REFERENCE = "exudyn_full"
+
+
+def ffrf_cases(model: DriveModel, t_end: float) -> dict[str, Callable[[], object]]:
+    return {"exudyn_ffrf": lambda: simulate(model, "exudyn", t_end=t_end, h=1e-5, bodies="ffrf")}
+
+
+def add_ffrf_rows(table: dict, model: DriveModel, t_end: float, progress) -> None:
+    """The FFRF row: median_s of one run (after a warm-up of its build), ratio_to_exudyn_full."""
+    for name, fn in ffrf_cases(model, t_end).items():
+        table[name] = {"median_s": _median_time(fn, 1)}
+        ref = table.get(FFRF_REFERENCE, {}).get("median_s")
+        table[name]["ratio_to_exudyn_full"] = table[name]["median_s"] / ref if ref else None
+        if progress:
+            progress(f"  {name:30s} {table[name]['median_s']:8.3f} s")
+# ---- end of the finite-rotation block ----
+
+
 def _one_blas_thread():
     """One BLAS thread for the block (threadpoolctl), or nothing when it is not installed."""
     try:
@@ -208,6 +229,8 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
         for name, fn in sweep_cases(quick).items():
             table[name] = {"median_s": float(fn())}
             say(name)
+        if not quick:  # the finite-rotation drive (minutes; not in the quick CI bench)
+            add_ffrf_rows(table, model, t_end, progress)
     for name, row in table.items():
         ref = table.get(REFERENCE.get(name, ""), {}).get("median_s")
         run, exact = results.get(name), results.get(ERROR_AGAINST.get(name, ""))
@@ -244,6 +267,8 @@ def format_table(result: dict) -> str:
         ratio += "*" if row.get("extrapolated") else ""
         lines.append(f"{name:31s} {row['median_s']:10.3f} {ratio:>14s}  {REFERENCE.get(name, ''):19s} "
                      f"{_error_text(row.get('error'))}")
+        if row.get("ratio_to_exudyn_full"):
+            lines[-1] += f"{row['ratio_to_exudyn_full']:.1f} x exudyn_full (same run)"
     if any(row.get("extrapolated") for row in result["cases"].values()):
         lines.append("* capped in wall time: ratio per simulated time (t reached in the JSON's error.t_reached_s)")
     return "\n".join(lines)
@@ -253,7 +278,8 @@ def write_json(result: dict, path: Path) -> None:
     from .files import write_atomic
 
     flat = {k: {"median_s": v["median_s"], "ratio_to_exact": v["ratio_to_exact"], "error": v.get("error"),
-                **({"extrapolated": True} if v.get("extrapolated") else {})}
+                **({"extrapolated": True} if v.get("extrapolated") else {}),
+                **({"ratio_to_exudyn_full": v["ratio_to_exudyn_full"]} if "ratio_to_exudyn_full" in v else {})}
             for k, v in result["cases"].items()}
     flat["sweep_400"] = flat.get("sweep_400_2_workers", {"median_s": None, "ratio_to_exact": None, "error": None})
     write_atomic(Path(path), json.dumps({**flat, "_meta": {k: v for k, v in result.items() if k != "cases"}},

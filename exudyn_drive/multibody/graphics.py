@@ -229,6 +229,9 @@ def add_graphics(mbs, model: DriveModel, items: DriveItems, scale: float = 1.0, 
     """
     import exudyn.itemInterface as eii
 
+    ffrf = getattr(items, "ffrf_drive", None)
+    if ffrf is not None:  # the finite-rotation drive draws itself turning (multibody/ffrf/graphics.py)
+        return ffrf.add_graphics(scale, relative_to, colours, tiles)
     g = DriveGraphics(mbs, model, items, scale, relative_to, colours, tiles, without_rolling)
     g.ground = int(mbs.AddObject(eii.ObjectGround(
         name="drive_graphics", referencePosition=[0.0, 0.0, 0.0],
