@@ -156,3 +156,19 @@ def test_every_variant_builds_and_runs_without_a_deprecation_warning(model, vari
     r = run_exudyn(model, t_end=0.0005, **variant)
     assert r.complete and r.t.size == 6
     assert build_exudyn(model, **variant).n_ode2 >= 100
+
+
+@pytest.mark.filterwarnings("error::DeprecationWarning")
+def test_the_finite_rotation_drive_builds_without_a_deprecation_warning(model):
+    """The FFRF drive's items (FFRF bodies, rigid bodies, connectors with turned markers, track masses) use
+    Exudyn's current arguments; its run takes minutes (docs/ffrf.md), so only the build is checked here."""
+    from exudyn_drive.multibody.ffrf.system import add_ffrf_drive
+    from exudyn_drive.multibody.options import BuildOptions
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    b = add_ffrf_drive(mbs, model, BuildOptions(bodies="ffrf"))
+    mbs.Assemble()
+    assert b.items.types["bearing_B2"] == "ObjectConnectorRigidBodySpringDamper"
+    assert mbs.GetMarker(mbs.GetObject(b.items.objects["bearing_B2"])["markerNumbers"][0])["markerType"] in (
+        "SuperElementRigid", "BodyRigid")

@@ -23,7 +23,6 @@ def test_compose_inverts_swing_twist_and_the_twist_is_about_x():
 
 
 def test_rates_are_the_derivatives_of_the_angles():
-    rng = np.random.default_rng(4)
     R0 = compose(0.05, -0.03, 1.2)
     w = np.array([300.0, 2.0, -1.5])  # spatial angular velocity [rad/s]
     dt = 1e-7

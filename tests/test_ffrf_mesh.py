@@ -5,7 +5,6 @@ References: c_G of drive/gear.py (eq. 11-16, tested there against an independent
 formulation); central finite differences; exact rigid-body kinematics (scipy rotations).
 """
 import numpy as np
-import pytest
 from scipy.spatial.transform import Rotation
 
 from exudyn_drive.drive import dofs

@@ -13,16 +13,13 @@ import argparse
 import json
 import os
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-warnings.simplefilter("ignore", DeprecationWarning)
-
-from exudyn_drive.api import paper_case, simulate  # noqa: E402
-from exudyn_drive.multibody.ffrf.run import run_ffrf  # noqa: E402
-from exudyn_drive.plots import PAPER_FIGURES  # noqa: E402
+from exudyn_drive.api import paper_case, simulate
+from exudyn_drive.multibody.ffrf.run import run_ffrf
+from exudyn_drive.plots import PAPER_FIGURES
 
 SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 STATIC_ONLY = {"rotor": 20, "hollow_shaft": 6, "wheelset": 13}

@@ -14,13 +14,10 @@ from __future__ import annotations
 
 import argparse
 import time
-import warnings
 from pathlib import Path
 
-warnings.simplefilter("ignore", DeprecationWarning)
-
-from exudyn_drive.api import paper_case  # noqa: E402
-from exudyn_drive.crosscheck.validate_ffrf import validate_ffrf  # noqa: E402
+from exudyn_drive.api import paper_case
+from exudyn_drive.crosscheck.validate_ffrf import validate_ffrf
 
 
 def main() -> None:

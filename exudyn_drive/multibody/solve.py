@@ -33,11 +33,10 @@ from ..drive.gear import CONTACT
 from ..drive.model import DriveModel
 from ..errors import DriveInputError
 from ..results import RunResult
-from .divergence import energy_growth_stop
 from .events import EventTracker
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals
 from .settings import solver_settings
-from .solve_steps import _check_run, _solve, solver_statistics, write_solution_file
+from .solve_steps import _check_run, _solve, keep_what_holds, solver_statistics, write_solution_file
 from .system import ExudynDrive, build_exudyn
 
 SOLVER_NAME = "exudyn-generalized-alpha"
@@ -129,17 +128,8 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     ok, message = _solve(drive, drive.simulation_settings, verbose)
     t_solve = time.perf_counter() - t_solve0
     t, q, qd = collect(drive)
-    finite = np.all(np.isfinite(q), axis=0) & np.all(np.isfinite(qd), axis=0)
-    if not finite.all():
-        k = int(np.argmin(finite))
-        t, q, qd = t[:k], q[:, :k], qd[:, :k]
-        ok, message = False, message or f"state not finite at t = {t[-1] if k else 0.0:.6g} s"
-    stop = energy_growth_stop(model, t, q, qd, mesh == "backlash", model.law if creep == "nonlinear" else None)
-    if stop is not None:  # energy grew beyond the work of the forces: keep the samples up to that one
-        t, q, qd = t[:stop[0] + 1], q[:, :stop[0] + 1], qd[:, :stop[0] + 1]
-        ok, message = False, message or stop[1]
-    if ok and t.size and t[-1] < t_end - 0.5 * output_step:
-        ok, message = False, f"Exudyn stopped at t = {t[-1]:.6g} s before t_end = {t_end} s"
+    t, q, qd, ok, message = keep_what_holds(model, t, q, qd, ok, message, mesh == "backlash",
+                                            model.law if creep == "nonlinear" else None, t_end, output_step)
     exudyn_signals = {k: v[: t.size] for k, v in paper_sensor_signals(drive, paper_sensors).items()}
     info = {"h": h, "output_step": output_step, "mesh_law": mesh_law if mesh == "backlash" else "linear matrix",
             "creep": creep, "stator": stator, "rings": rings, "spectral_radius": spectral_radius,

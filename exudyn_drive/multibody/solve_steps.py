@@ -10,9 +10,28 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import DriveInputError
+from .divergence import energy_growth_stop
 
 if TYPE_CHECKING:
     from .assembled import ExudynDrive
+
+
+def keep_what_holds(model, t: np.ndarray, q: np.ndarray, qd: np.ndarray, ok: bool, message: str, backlash: bool,
+                    law, t_end: float, output_step: float) -> tuple:
+    """(t, q, qd, ok, message) cut at the first non-finite state or where the energy grew beyond the work
+    of the forces (`divergence.energy_growth_stop`, as every engine), and a run that ended early marked so."""
+    finite = np.all(np.isfinite(q), axis=0) & np.all(np.isfinite(qd), axis=0)
+    if not finite.all():
+        k = int(np.argmin(finite))
+        t, q, qd = t[:k], q[:, :k], qd[:, :k]
+        ok, message = False, message or f"state not finite at t = {t[-1] if k else 0.0:.6g} s"
+    stop = energy_growth_stop(model, t, q, qd, backlash, law)
+    if stop is not None:  # keep the samples up to that one
+        t, q, qd = t[:stop[0] + 1], q[:, :stop[0] + 1], qd[:, :stop[0] + 1]
+        ok, message = False, message or stop[1]
+    if ok and t.size and t[-1] < t_end - 0.5 * output_step:
+        ok, message = False, f"Exudyn stopped at t = {t[-1]:.6g} s before t_end = {t_end} s"
+    return t, q, qd, ok, message
 
 
 def solver_statistics(mbs) -> dict:

@@ -197,7 +197,7 @@ class FFRFDriveBuilder:
         self._rigid("gearbox_wheel", 19, wheel, np.eye(3), self.geom.positions[19])
         eii = self.eii
         self.items.objects["gearbox_wheel_bearing"] = int(self.mbs.CreateRevoluteJoint(
-            name="gearbox_wheel_bearing", bodyNumbers=[self.rigid[20], self.rigid[19]],
+            name="gearbox_wheel_bearing", itemNumbers=[self.rigid[20], self.rigid[19]],
             position=list(map(float, self.geom.positions[19])), axis=[1.0, 0.0, 0.0], useGlobalFrame=True))
         self.items.types["gearbox_wheel_bearing"] = "ObjectJointRevoluteZ"
         self.add_marker("stator_centre", eii.MarkerBodyRigid(bodyNumber=self.rigid[20], localPosition=[0.0, 0.0, 0.0]))
@@ -217,6 +217,20 @@ class FFRFDriveBuilder:
         fb, k = self.body_of[node]
         key = arm if arm in fb.cloud.rings else k
         return (fb.rings[key] if rigid else fb.centres[key]), fb.A0
+
+    def turned_marker(self, name: str, node: int, point, arm: str | None, F: np.ndarray) -> int:
+        """A rigid marker at ``point`` on ``node`` whose axes are those of the frame F (rows: its axes in S):
+        localHT turns the marker's own frame A (body -> S) by A^T F^T."""
+        base, A = self.marker(name, node, point, True, arm)
+        m = self.mbs.GetMarker(base)
+        turn = (A.T @ np.asarray(F).T).tolist()
+        if m["markerType"] == "SuperElementRigid":
+            return self.add_marker(name, self.eii.MarkerSuperElementRigid(
+                name=name, bodyNumber=m["bodyNumber"], meshNodeNumbers=list(m["meshNodeNumbers"]),
+                weightingFactors=list(m["weightingFactors"]), useAlternativeApproach=m["useAlternativeApproach"],
+                localHT=self.exu.HT(rotation=turn, translation=list(m["offset"]))))
+        return self.add_marker(name, self.eii.MarkerBodyRigid(
+            name=name, bodyNumber=m["bodyNumber"], localHT=self.exu.HT(rotation=turn, translation=list(m["localPosition"]))))
 
     def spin_of(self, node: int) -> float:
         if node in self.body_of:
@@ -242,16 +256,16 @@ class FFRFDriveBuilder:
                     name=c.name, markerNumbers=[m0, m1], stiffness=list(map(float, k[:3])),
                     damping=list(map(float, d[:3]))))
                 continue
-            m0, A0 = self.marker(f"{c.name}_0", b, c.point, True, c.name)
-            m1, A1 = self.marker(f"{c.name}_1", a, c.point, True, c.name)
+            # each marker's axes turned to the coupling's principal frame F (its localHT)
+            m0 = self.turned_marker(f"{c.name}_0", b, c.point, c.name, F)
+            m1 = self.turned_marker(f"{c.name}_1", a, c.point, c.name, F)
             K = np.diag(k)
             spin = min(self.spin_of(a), self.spin_of(b))
             if not self.static and spin:
                 K = K + spin_compensation(d, spin)
             self.add_object(c.name, eii.ObjectConnectorRigidBodySpringDamper(
                 name=c.name, markerNumbers=[m0, m1], stiffness=K.tolist(), damping=np.diag(d).tolist(),
-                rotationMarker0=(A0.T @ F.T).tolist(), rotationMarker1=(A1.T @ F.T).tolist(),
-                intrinsicFormulation=False))
+                useIntrinsicFormulation=False))
 
     def add_track_masses(self) -> None:
         """m_R moving vertically with the wheel centre (the paper's track mass on v_28, v_30)."""
@@ -265,7 +279,7 @@ class FFRFDriveBuilder:
                                                  initialCoordinates=[0.0], initialVelocities=[0.0])))
             self.items.nodes[f"track_{node}"] = n1
             o = self.add_object(f"mass_{cm.name}", eii.ObjectMass1D(
-                name=f"mass_{cm.name}", physicsMass=cm.mass, nodeNumber=n1,
+                name=f"mass_{cm.name}", mass=cm.mass, nodeNumber=n1,
                 referencePosition=list(map(float, self.geom.positions[node])), referenceRotation=up.tolist()))
             mk = self.add_marker(f"mass_{cm.name}", eii.MarkerBodyPosition(bodyNumber=o, localPosition=[0.0, 0.0, 0.0]))
             fb, k = self.body_of[node]

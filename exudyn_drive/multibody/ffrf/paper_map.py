@@ -70,7 +70,7 @@ def _unwrap_deviation(phi_wrapped: np.ndarray, rolling: np.ndarray, start: float
 
 def paper_coordinates(drive, t: np.ndarray, states: dict) -> tuple[np.ndarray, np.ndarray]:
     """(q, qd) (187, nt) from node states {Exudyn node: (coords (nt, n), coords_t (nt, n))} at times t."""
-    model, geom = drive.model, drive.model.geometry
+    geom = drive.model.geometry
     mbs = drive.mbs
     nt = t.size
     q, qd = np.zeros((dofs.N_DOF, nt)), np.zeros((dofs.N_DOF, nt))

@@ -20,9 +20,9 @@ from ...drive.model import DriveModel
 from ...drive.ops import SCALAR
 from ...errors import DriveInputError
 from ...results import RunResult
-from ..divergence import energy_growth_stop
 from ..options import BuildOptions
 from ..settings import default_settings
+from ..solve_steps import keep_what_holds
 from .options import SPECTRAL_RADIUS
 from .solver_settings import settings
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals, recorded_states, speed_signals
@@ -100,18 +100,9 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
     t, states = recorded_states(drive)
     t = t - drive.t_fault
     q, qd = drive.paper_state(t, states)
-    finite = np.all(np.isfinite(q), axis=0) & np.all(np.isfinite(qd), axis=0)
-    if not finite.all():
-        k = int(np.argmin(finite))
-        t, q, qd = t[:k], q[:, :k], qd[:, :k]
-        ok, message = False, message or f"state not finite at t = {t[-1] if k else 0.0:.6g} s"
-    # the energy criterion of the other engines, on the paper coordinates (the deviation from rolling)
-    stop = energy_growth_stop(model, t, q, qd, mesh == "backlash", model.law if creep == "nonlinear" else None)
-    if stop is not None:  # energy grew beyond the work of the forces: keep the samples up to that one
-        t, q, qd = t[:stop[0] + 1], q[:, :stop[0] + 1], qd[:, :stop[0] + 1]
-        ok, message = False, message or stop[1]
-    if ok and t.size and t[-1] < t_end - 0.5 * output_step:
-        ok, message = False, f"Exudyn stopped at t = {t[-1]:.6g} s before t_end = {t_end} s"
+    # the energy criterion of the other engines on the paper coordinates (the deviation from rolling)
+    t, q, qd, ok, message = keep_what_holds(model, t, q, qd, ok, message, mesh == "backlash",
+                                            model.law if creep == "nonlinear" else None, t_end, output_step)
     signals = {k: v[: t.size] for k, v in paper_sensor_signals(drive, paper, t).items()}
     signals.update(speed_signals(drive, q, qd))
     rec = drive.hub.recorded()

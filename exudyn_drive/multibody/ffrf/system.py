@@ -102,7 +102,7 @@ class FFRFDrive(ExudynDrive):
 
 def _boost(drive: "FFRFDrive", factor: dict | None) -> list:
     """Multiply the non-rotating damping (all of it vanishes in steady rolling); returns the undo list."""
-    mbs, b = drive.mbs, drive.builder
+    mbs = drive.mbs
     undo = []
 
     def scale(obj, key, k):
