@@ -188,9 +188,10 @@ def _one_blas_thread():
     return threadpool_limits(1, user_api="blas"), "1"
 
 
-def run_bench(quick: bool = False, repeats: int | None = None, progress: Callable[[str], None] | None = print) -> dict:
+def run_bench(quick: bool = False, repeats: int | None = None, progress: Callable[[str], None] | None = print,
+              ffrf: bool = True) -> dict:
     """{case: {median_s, ratio_to_exact, error}} plus peak memory and load; quick: 0.05 s events, one repeat,
-    no scipy peers."""
+    no scipy peers, no FFRF row; ffrf=False: without the FFRF row (about 35 minutes on 2 cores)."""
     repeats = repeats or (1 if quick else 3)
     t_end = 0.05 if quick else 0.2
     model = paper_case()
@@ -229,7 +230,7 @@ def run_bench(quick: bool = False, repeats: int | None = None, progress: Callabl
         for name, fn in sweep_cases(quick).items():
             table[name] = {"median_s": float(fn())}
             say(name)
-        if not quick:  # the finite-rotation drive (minutes; not in the quick CI bench)
+        if ffrf and not quick:  # the finite-rotation drive (minutes; not in the quick CI bench)
             add_ffrf_rows(table, model, t_end, progress)
     for name, row in table.items():
         ref = table.get(REFERENCE.get(name, ""), {}).get("median_s")

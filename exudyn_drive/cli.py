@@ -202,7 +202,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise DriveInputError(f"option --repeats = {args.repeats}: expected a positive number of repeats, at most "
                               f"{MAX_REPEATS}")
     print("benchmark (medians of repeated runs in this process; compare ratios, not seconds) ...", flush=True)
-    result = run_bench(quick=args.quick, repeats=args.repeats)
+    result = run_bench(quick=args.quick, repeats=args.repeats, ffrf=not args.no_ffrf)
     print(format_table(result))
     if args.json:
         write_json(result, args.json)
@@ -279,6 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quick", action="store_true", help="short events and one repeat (seconds, for CI)")
     sp.add_argument("--repeats", type=int, default=None, help="repeats per case (default 3; 1 with --quick)")
     sp.add_argument("--json", type=Path, metavar="FILE", help="also write {case: {median_s, ratio_to_exact}}")
+    sp.add_argument("--no-ffrf", action="store_true",
+                    help="leave out the finite-rotation row exudyn_ffrf (one 0.2 s run: about 35 minutes on 2 cores)")
     sp.set_defaults(func=cmd_bench)
     from .studies.cli_entry import add_commands
 
