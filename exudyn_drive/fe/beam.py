@@ -192,25 +192,10 @@ def rayleigh_beam_matrices(section: Section) -> tuple[np.ndarray, np.ndarray]:
     rho I/(30 L) (rotary inertia) in both planes (Przemieniecki 1968; Nelson & McVaugh 1976).
     """
     L, mat = section.length, section.material
-    A, I, J = section.area, section.second_moment, section.polar_moment
-    rho = mat.density
-    bar_k = np.array([[1.0, -1.0], [-1.0, 1.0]]) / L
-    bar_m = np.array([[2.0, 1.0], [1.0, 2.0]]) * L / 6.0
     kb, mt, mr = _bending_patterns(L)
-    kb = mat.E * I / L**3 * kb
-    mb = rho * A * L / 420.0 * mt + rho * I / (30.0 * L) * mr
-
-    M = np.zeros((12, 12))
-    K = np.zeros((12, 12))
-    K[np.ix_(_AXIAL, _AXIAL)] = mat.E * A * bar_k
-    M[np.ix_(_AXIAL, _AXIAL)] = rho * A * bar_m
-    K[np.ix_(_TORSION, _TORSION)] = mat.G * J * bar_k
-    M[np.ix_(_TORSION, _TORSION)] = rho * J * bar_m
-    K[np.ix_(_XY, _XY)] = kb
-    M[np.ix_(_XY, _XY)] = mb
-    K[np.ix_(_XZ, _XZ)] = _FLIP @ kb @ _FLIP
-    M[np.ix_(_XZ, _XZ)] = _FLIP @ mb @ _FLIP
-    return M, K
+    kb = mat.E * section.second_moment / L**3 * kb
+    mb = mat.density * section.area * L / 420.0 * mt + mat.density * section.second_moment / (30.0 * L) * mr
+    return _assemble(section, kb, mb)
 
 
 def beam_gyroscopic_matrix(section: Section) -> np.ndarray:
