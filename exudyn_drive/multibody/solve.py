@@ -31,12 +31,11 @@ import numpy as np
 
 from ..drive.gear import CONTACT
 from ..drive.model import DriveModel
-from ..errors import DriveInputError
 from ..results import RunResult
 from .events import EventTracker
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals
 from .settings import solver_settings
-from .solve_steps import _check_run, _solve, keep_what_holds, solver_statistics, write_solution_file
+from .solve_steps import _check_run, _solve, assemble_for_solve, keep_what_holds, solver_statistics
 from .system import ExudynDrive, build_exudyn
 
 SOLVER_NAME = "exudyn-generalized-alpha"
@@ -110,15 +109,7 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
         drive.graphics = add_graphics(drive.mbs, model, drive.items, scale=1.0 if graphics is True else float(graphics))
     drive.simulation_settings = solver_settings(t_end, h, output_step, spectral_radius, sparse, verbose,
                                                 simulation_settings)
-    if solution_file is not None:
-        write_solution_file(drive.simulation_settings, solution_file, output_step)
-    drive.mbs.Assemble()
-    if before_solve is not None:
-        try:
-            before_solve(drive)
-        except Exception as e:
-            raise DriveInputError(f"before_solve raised {type(e).__name__}: {e}") from e
-        drive.mbs.Assemble()
+    assemble_for_solve(drive, before_solve, solution_file, output_step)
     t_build = time.perf_counter() - wall0
     tracker = None
     if track_events and mesh == "backlash":

@@ -58,6 +58,21 @@ def write_solution_file(sim, path: str | Path, period: float) -> None:
     f.export.velocities = f.export.accelerations = False
 
 
+def assemble_for_solve(drive: ExudynDrive, before_solve, solution_file: str | Path | None,
+                       output_step: float) -> None:
+    """Switch on the solution file if asked, assemble, run the user's ``before_solve(drive)`` (its error a
+    one-line DriveInputError) and assemble again for what it added."""
+    if solution_file is not None:
+        write_solution_file(drive.simulation_settings, solution_file, output_step)
+    drive.mbs.Assemble()
+    if before_solve is not None:
+        try:
+            before_solve(drive)
+        except Exception as e:
+            raise DriveInputError(f"before_solve raised {type(e).__name__}: {e}") from e
+        drive.mbs.Assemble()
+
+
 def _check_run(t_end: float, h: float, output_step: float) -> None:
     if not (np.isfinite(t_end) and t_end > 0):
         raise DriveInputError(f"t_end = {t_end}: expected a positive duration in s")

@@ -22,7 +22,7 @@ from ...errors import DriveInputError
 from ...results import RunResult
 from ..options import BuildOptions
 from ..settings import default_settings
-from ..solve_steps import keep_what_holds
+from ..solve_steps import _check_run, _solve, assemble_for_solve, keep_what_holds, solver_statistics
 from .options import SPECTRAL_RADIUS
 from .solver_settings import settings
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals, recorded_states, speed_signals
@@ -60,8 +60,6 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
     """The fault on the finite-rotation drive (``bodies="ffrf"``): steady rolling, settled, then the torque
     of eq. (33)-(34) from t = 0 (``fault=False``: steady rolling on; ``torque_scale``: the torque's change
     scaled, for the small-amplitude check). Output every ``output_step``; q, qd in paper coordinates."""
-    from ..solve_steps import _check_run, _solve, solver_statistics, write_solution_file
-
     _check_run(t_end, h, output_step)
     if not (np.isfinite(settle_s) and settle_s >= 0):
         raise DriveInputError(f"settle_s = {settle_s}: expected a settling time >= 0 in s")
@@ -83,15 +81,7 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
         drive.simulation_settings = default_settings(t_end, h, output_step, base=base)
         drive.simulation_settings.timeIntegration.startTime = drive.t_fault
         drive.simulation_settings.timeIntegration.endTime = drive.t_fault + t_end
-    if solution_file is not None:
-        write_solution_file(drive.simulation_settings, solution_file, output_step)
-    drive.mbs.Assemble()
-    if before_solve is not None:
-        try:
-            before_solve(drive)
-        except Exception as e:
-            raise DriveInputError(f"before_solve raised {type(e).__name__}: {e}") from e
-        drive.mbs.Assemble()
+    assemble_for_solve(drive, before_solve, solution_file, output_step)
     t_build = time.perf_counter() - wall0
     drive.hub.record.clear()
     t0 = time.perf_counter()
