@@ -16,11 +16,11 @@ from . import loads
 from .coordinates import indices_and_signs, paper_to_global
 from .craig_bampton import reduce_bodies
 from .helpers import csr, exudyn_modules, zero_jacobian
-from .items import DriveItems
+from .items import DriveItems, ItemRecorder
 from .options import BuildOptions
 
 
-class DriveBuilder:
+class DriveBuilder(ItemRecorder):
     """Adds the drive's items to ``mbs``, in paper order, and records them in ``items``."""
 
     def __init__(self, mbs, model: DriveModel, options: BuildOptions, q0: np.ndarray | None = None,
@@ -54,17 +54,6 @@ class DriveBuilder:
         return self.items
 
     # ---- small helpers ----
-    def add_object(self, name: str, obj) -> int:
-        idx = int(self.mbs.AddObject(obj))
-        self.items.objects[name] = idx
-        self.items.types[name] = type(obj).__name__
-        return idx
-
-    def add_marker(self, name: str, marker) -> int:
-        idx = int(self.mbs.AddMarker(marker))
-        self.items.markers[name] = idx
-        return idx
-
     def generic(self, name: str, node_list, M=None, K=None, D=None, force=None, force_uf=0, jac_uf=None,
                 use_sparse: bool = False) -> int:
         """An ObjectGenericODE2 over the Exudyn nodes of ``node_list`` (paper nodes)."""

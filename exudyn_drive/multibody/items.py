@@ -37,3 +37,22 @@ class DriveItems:
             return self.objects[name]
         except KeyError:
             raise KeyError(f"object {name!r}: not in this model; it has {sorted(self.objects)}") from None
+
+
+class ItemRecorder:
+    """For a builder with ``self.mbs`` and ``self.items`` (`DriveItems`): add an item and record it by name."""
+
+    mbs: object
+    items: DriveItems
+
+    def add_object(self, name: str, obj) -> int:
+        idx = int(self.mbs.AddObject(obj))
+        self.items.objects[name] = idx
+        self.items.types[name] = type(obj).__name__
+        return idx
+
+    def add_marker(self, name: str, marker) -> int:
+        idx = int(self.mbs.AddMarker(marker))
+        self.items.markers[name] = idx
+        return idx
+

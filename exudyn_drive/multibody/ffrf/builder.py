@@ -34,7 +34,7 @@ from ...drive import dofs
 from ...drive.geometry import GROUND, T_S_RM
 from ...drive.model import DriveModel
 from ...drive.subsystems import FlexibleBody
-from ..items import DriveItems
+from ..items import DriveItems, ItemRecorder
 from .basis import component_modes
 from .bodies import FFRFBody, add_ffrf_body
 from .cloud import point_cloud
@@ -81,7 +81,7 @@ def spin_compensation(damping: np.ndarray, spin: float) -> np.ndarray:
     return K
 
 
-class FFRFDriveBuilder:
+class FFRFDriveBuilder(ItemRecorder):
     """Adds the finite-rotation drive to ``mbs``; ``build()`` returns its `DriveItems`."""
 
     def __init__(self, mbs, model: DriveModel, options: FFRFOptions, static: bool = False,
@@ -103,18 +103,6 @@ class FFRFDriveBuilder:
         self.rigid: dict[int, int] = {}   # paper node (17-20) -> ObjectRigidBody
         self.rigid_frames: dict[int, np.ndarray] = {}
         self.hub: LoadHub | None = None
-
-    # ---- helpers ----
-    def add_object(self, name: str, obj) -> int:
-        idx = int(self.mbs.AddObject(obj))
-        self.items.objects[name] = idx
-        self.items.types[name] = type(obj).__name__
-        return idx
-
-    def add_marker(self, name: str, marker) -> int:
-        idx = int(self.mbs.AddMarker(marker))
-        self.items.markers[name] = idx
-        return idx
 
     def build(self) -> DriveItems:
         self.items.ground = self.add_object("ground", self.eii.ObjectGround(referencePosition=[0.0, 0.0, 0.0]))
