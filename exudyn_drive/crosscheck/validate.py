@@ -30,6 +30,7 @@ from ..analysis.modes import RIGID_TOL_HZ, damped_modes
 from ..api import simulate
 from ..drive.model import DriveModel
 from ..files import write_atomic
+from .report import report_head
 from ..multibody.system import build_exudyn
 from ..multibody.solve import static_residual
 from ..plots import PAPER_FIGURES
@@ -194,14 +195,7 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
 
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "report.json", json.dumps(report, indent=2, default=float))
-    lines = [f"# Exudyn model vs matrix reference ({report['parameters']} data)", "",
-             f"s0 = {report['operating_point']['s0']:g}, v = {report['operating_point']['speed_kmh']:g} km/h, "
-             f"h = {report['h']:g} s, t_end = {report['t_end']:g} s. "
-             f"Overall: {'PASS' if report['passed'] else 'FAIL'}", "",
-             "| quantity | max rel diff | tolerance | pass | gates |", "|---|---|---|---|---|"]
-    for c in report["checks"]:
-        lines.append(f"| {c['quantity']} | {c['max_rel_diff']:.3e} | {c['tolerance']:.1e} | "
-                     f"{'yes' if c['pass'] else 'NO'} | {'yes' if c['gates'] else 'no'} |")
+    lines = report_head(report, "Exudyn model vs matrix reference", ("quantity", "max rel diff"))
     lines += ["", "Checks marked 'gates: no' are informational: the linear response at the integrator's own "
               "step includes generalized-alpha's O(h^2) discretization error; the Richardson rows remove "
               "it and measure the difference of the two models."]

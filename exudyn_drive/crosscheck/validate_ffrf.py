@@ -31,6 +31,7 @@ from ..multibody.ffrf.system import SETTLE_DEFAULT
 from ..plots import PAPER_FIGURES
 from ..reference.exact import propagate_exact
 from .ffrf_reference import comparison_system
+from .report import report_head
 from .ffrf_table import comparison_table, spectrum_lines, steady_mesh_line
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
@@ -153,14 +154,8 @@ def write_report(report: dict, out: Path, runs: dict) -> None:
     series = report.pop("_small_series", None)
     write_atomic(out / "report.json", json.dumps(report, indent=2, default=float))
     write_signals(runs, out / "signals.npz")
-    lines = [f"# The finite-rotation drive (FFRF) checked and measured ({report['parameters']} data)", "",
-             f"s0 = {report['operating_point']['s0']:g}, v = {report['operating_point']['speed_kmh']:g} km/h, "
-             f"h = {report['h']:g} s, t_end = {report['t_end']:g} s. Overall: "
-             f"{'PASS' if report['passed'] else 'FAIL'}", "",
-             "| check | value | tolerance | pass | gates |", "|---|---|---|---|---|"]
-    for c in report["checks"]:
-        lines.append(f"| {c['quantity']} | {c['max_rel_diff']:.3e} | {c['tolerance']:.1e} | "
-                     f"{'yes' if c['pass'] else 'NO'} | {'yes' if c['gates'] else 'no'} |")
+    lines = report_head(report, "The finite-rotation drive (FFRF) checked and measured",
+                        ("check", "value"))
     lines += table_markdown(report)
     write_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_figures(report, runs, series, out / "figures")
