@@ -66,8 +66,9 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
         out.append(Signal(f"silent_block_{blk}_total_force", "N", np.linalg.norm(f_total, axis=0),
                           f"magnitude of the total force of silent block {blk} (static share included)"))
     bars = _coupling(model, "bars_17_6")
-    tors_total = bars.deformation_matrix(geom)[3] @ q
-    tors0 = bars.deformation_matrix(geom)[3] @ model.static_state
+    d_torsion = bars.deformation_matrix(geom)[3]
+    tors_total = d_torsion @ q
+    tors0 = d_torsion @ model.static_state
     out.append(Signal("ring_17_packet_dynamic_torsion", "rad", tors_total - tors0,
                       "dynamic torsion phi_17 - phi_6 of the copper bars, Fig. 11"))
     out.append(Signal("ring_17_packet_total_torsion", "rad", tors_total,
