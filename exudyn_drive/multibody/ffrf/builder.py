@@ -192,16 +192,19 @@ class FFRFDriveBuilder(ItemRecorder):
         self.add_marker("gearbox_wheel", eii.MarkerBodyRigid(bodyNumber=self.rigid[19], localPosition=[0.0, 0.0, 0.0]))
 
     # ---- couplings ----
+    def _on_rigid(self, node: int, point) -> tuple[int, np.ndarray, list[float]]:
+        """(body, its frame A in S, the body-frame offset of ``point``) for ground or a rigid-body node."""
+        body = self.items.ground if node == GROUND else self.rigid[node]
+        A = np.eye(3) if node == GROUND else self.rigid_frames[node]
+        offset = A.T @ (np.asarray(point, dtype=float) - (0.0 if node == GROUND else self.geom.positions[node]))
+        return body, A, list(map(float, offset))
+
     def marker(self, name: str, node: int, point, rigid: bool, arm: str | None = None) -> tuple[int, np.ndarray]:
         """A marker at ``point`` on ``node`` (ground, rigid body or FFRF cross-section) and its frame in S."""
-        eii = self.eii
-        point = np.asarray(point, dtype=float)
         if node == GROUND or node in self.rigid:
-            body = self.items.ground if node == GROUND else self.rigid[node]
-            A = np.eye(3) if node == GROUND else self.rigid_frames[node]
-            offset = A.T @ (point - (0.0 if node == GROUND else self.geom.positions[node]))
-            cls = eii.MarkerBodyRigid if rigid else eii.MarkerBodyPosition
-            return self.add_marker(name, cls(bodyNumber=body, localPosition=list(map(float, offset)))), A
+            body, A, offset = self._on_rigid(node, point)
+            cls = self.eii.MarkerBodyRigid if rigid else self.eii.MarkerBodyPosition
+            return self.add_marker(name, cls(bodyNumber=body, localPosition=offset)), A
         fb, k = self.body_of[node]
         key = arm if arm in fb.cloud.rings else k
         return (fb.rings[key] if rigid else fb.centres[key]), fb.A0
@@ -209,16 +212,17 @@ class FFRFDriveBuilder(ItemRecorder):
     def turned_marker(self, name: str, node: int, point, arm: str | None, F: np.ndarray) -> int:
         """A rigid marker at ``point`` on ``node`` whose axes are those of the frame F (rows: its axes in S):
         localHT turns the marker's own frame A (body -> S) by A^T F^T."""
-        base, A = self.marker(name, node, point, True, arm)
-        m = self.mbs.GetMarker(base)
-        turn = (A.T @ np.asarray(F).T).tolist()
-        if m["markerType"] == "SuperElementRigid":
-            return self.add_marker(name, self.eii.MarkerSuperElementRigid(
-                name=name, bodyNumber=m["bodyNumber"], meshNodeNumbers=list(m["meshNodeNumbers"]),
-                weightingFactors=list(m["weightingFactors"]), useAlternativeApproach=m["useAlternativeApproach"],
-                localHT=self.exu.HT(rotation=turn, translation=list(m["offset"]))))
-        return self.add_marker(name, self.eii.MarkerBodyRigid(
-            name=name, bodyNumber=m["bodyNumber"], localHT=self.exu.HT(rotation=turn, translation=list(m["localPosition"]))))
+        if node == GROUND or node in self.rigid:
+            body, A, offset = self._on_rigid(node, point)
+            return self.add_marker(name, self.eii.MarkerBodyRigid(
+                name=name, bodyNumber=body, localHT=self.exu.HT(rotation=(A.T @ np.asarray(F).T).tolist(),
+                                                                translation=offset)))
+        ring, A = self.marker(name, node, point, True, arm)  # the cross-section's ring marker, turned
+        m = self.mbs.GetMarker(ring)
+        return self.add_marker(name, self.eii.MarkerSuperElementRigid(
+            name=name, bodyNumber=m["bodyNumber"], meshNodeNumbers=list(m["meshNodeNumbers"]),
+            weightingFactors=list(m["weightingFactors"]), useAlternativeApproach=m["useAlternativeApproach"],
+            localHT=self.exu.HT(rotation=(A.T @ np.asarray(F).T).tolist(), translation=list(m["offset"]))))
 
     def spin_of(self, node: int) -> float:
         if node in self.body_of:
