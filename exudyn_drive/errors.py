@@ -9,3 +9,11 @@ class DriveInputError(ValueError):
     lines. The command line prints each line and exits with status 2; any other exception is a
     bug and keeps its traceback.
     """
+
+
+INTERRUPTED = "interrupted (Ctrl-C"  # how the message of a run that a Ctrl-C ended begins
+
+
+def is_interruption(message: str) -> bool:
+    """Whether an incomplete run's message says a Ctrl-C ended it (not the model or the solver)."""
+    return message.startswith(INTERRUPTED)

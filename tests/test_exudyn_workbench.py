@@ -172,3 +172,28 @@ def test_the_finite_rotation_drive_builds_without_a_deprecation_warning(model):
     assert b.items.types["bearing_B2"] == "ObjectConnectorRigidBodySpringDamper"
     assert mbs.GetMarker(mbs.GetObject(b.items.objects["bearing_B2"])["markerNumbers"][0])["markerType"] in (
         "SuperElementRigid", "BodyRigid")
+
+
+def test_ctrl_c_during_the_solve_ends_it_after_the_step_and_keeps_what_was_computed(model):
+    """A SIGINT sent from inside the solve (a sensor user function at t >= 2 ms) stops Exudyn at the end of
+    that step through its stop flag: the run is incomplete, says why, holds the samples up to then, and the
+    process's SIGINT handler and the system's stop flag are as before (the same system solves again)."""
+    import os
+    import signal
+
+    sent = []
+
+    def hook(drive):
+        def ctrl_c(mbs, t, sensor_numbers, factors, config):
+            if t >= 2e-3 and not sent:
+                sent.append(t)
+                os.kill(os.getpid(), signal.SIGINT)
+            return [0.0]
+
+        drive.mbs.AddSensor(eii.SensorUserFunction(sensorUserFunction=ctrl_c, storeInternal=True))
+
+    r = run_exudyn(model, t_end=0.01, before_solve=hook)
+    assert sent and not r.complete and "the solve ended after the step it was in" in r.message
+    assert sent[0] - 1e-4 <= r.t[-1] <= sent[0] + 1e-4 and r.q.shape[1] == r.t.size  # stopped within a sample
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert not r.drive.mbs.GetRenderEngineStopFlag()

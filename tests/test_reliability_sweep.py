@@ -161,3 +161,27 @@ def test_sweeps_have_the_resource_bounds_of_run(tmp_path, capsys, monkeypatch, a
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_ctrl_c_ending_an_exudyn_case_stops_the_sweep_and_stores_no_case(tmp_path, capsys, monkeypatch):
+    """Guards against: a Ctrl-C that ends an Exudyn solve early (the run keeps what it computed, marked
+    'interrupted') stored as an incomplete case and reused by the next sweep as if the case diverged."""
+    import os
+    import signal
+    import threading
+
+    import exudyn_drive.multibody.solve as solve
+
+    real_solve, timers = solve._solve, []
+
+    def solve_then_ctrl_c(*args):  # the SIGINT lands 0.5 s into the solve (the 0.2 s run takes about 3 s)
+        timers.append(threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)))
+        timers[-1].start()
+        return real_solve(*args)
+
+    monkeypatch.setattr(solve, "_solve", solve_then_ctrl_c)
+    out = tmp_path / "sw"
+    status = main(["sweep", "--engine", "exudyn", "--modes", "full", "--speed-kmh", "200", "--s0", "0.005",
+                   "--t-end", "0.2", "--rate", "1000", "--no-progress", "--out", str(out)])
+    assert timers and status == 130 and "interrupted" in capsys.readouterr().err
+    assert not _case_files(out)

@@ -166,8 +166,8 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
     incomplete (the engine stopped early and kept what it had), never a half-written file.
 
     ``delay`` after the run says it starts: at once the interrupt usually lands in the Exudyn build
-    (status 130), 2 s later usually in the time integration (status 1, an incomplete run); either
-    outcome is checked in full."""
+    (status 130), 2 s later usually in the time integration, which it ends after the current step
+    (status 1, an incomplete run); either outcome is checked in full."""
     out = tmp_path / "int"
     p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.2", "--no-figures",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

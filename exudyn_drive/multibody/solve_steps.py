@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import contextlib
 import io
+import signal
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import DriveInputError
+from ..errors import INTERRUPTED, DriveInputError
 from .divergence import energy_growth_stop
 
 if TYPE_CHECKING:
@@ -82,20 +84,50 @@ def _check_run(t_end: float, h: float, output_step: float) -> None:
         raise DriveInputError(f"output_step = {output_step}: expected an output step in s >= h")
 
 
+@contextlib.contextmanager
+def stop_on_first_interrupt(mbs):
+    """While the solver runs, a first Ctrl-C (SIGINT) sets Exudyn's stop flag (what the renderer's quit
+    key does): the solve ends after the current step, without an exception inside a user function,
+    and the run keeps what it computed. A second Ctrl-C raises KeyboardInterrupt as usual. Yields a dict
+    whose ``"interrupted"`` becomes True. Only in the main thread with Python's default SIGINT handler
+    (elsewhere Ctrl-C behaves as before)."""
+    state = {"interrupted": False}
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield state
+        return
+
+    def first_interrupt(signum, frame):
+        state["interrupted"] = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        mbs.SetRenderEngineStopFlag(True)
+
+    signal.signal(signal.SIGINT, first_interrupt)
+    try:
+        yield state
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def _solve(drive: ExudynDrive, sim, verbose: bool) -> tuple[bool, str]:
-    """SolveDynamic; a solver failure ends the run (incomplete, with Exudyn's message), anything else
-    (a bug in a user function: Exudyn's ModelError) is raised."""
+    """SolveDynamic; a solver failure or a Ctrl-C ends the run (incomplete, with the reason), anything
+    else (a bug in a user function: Exudyn's ModelError) is raised."""
     import exudyn as exu
 
     buf = io.StringIO()
     quiet = contextlib.nullcontext() if verbose else contextlib.redirect_stdout(buf)
-    try:
-        with quiet:
-            ok = bool(drive.mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha, storeSolver=True))
-    except exu.SolverError as e:  # Newton failed, the step could not be completed
-        return False, f"Exudyn solver failed: {e}; " + " ".join(buf.getvalue().split())[-300:]
-    except exu.ModelError as e:  # raised in a Python user function: a bug, unless it is Ctrl-C arriving there
-        if "KeyboardInterrupt" not in str(e):
-            raise
-        return False, "interrupted (Ctrl-C during a Python user function of the solve)"
+    with stop_on_first_interrupt(drive.mbs) as interrupt:
+        try:
+            with quiet:
+                ok = bool(drive.mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha,
+                                                 storeSolver=True))
+        except exu.SolverError as e:  # Newton failed, the step could not be completed
+            return False, f"Exudyn solver failed: {e}; " + " ".join(buf.getvalue().split())[-300:]
+        except exu.ModelError as e:  # raised in a Python user function: a bug, unless Ctrl-C arrived there
+            if not (interrupt["interrupted"] or "KeyboardInterrupt" in str(e)):
+                raise
+            return False, f"{INTERRUPTED} during a Python user function of the solve)"
+    drive.mbs.SetRenderEngineStopFlag(False)  # the flag stays with the system: a later solve must run
+    if interrupt["interrupted"]:
+        return False, f"{INTERRUPTED}): the solve ended after the step it was in"
     return ok, "" if ok else "Exudyn solver did not finish: " + " ".join(buf.getvalue().split())[-300:]

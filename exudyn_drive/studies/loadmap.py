@@ -19,7 +19,7 @@ import numpy as np
 
 from ..api import simulate
 from ..drive.gear import GAP
-from ..errors import DriveInputError
+from ..errors import DriveInputError, is_interruption
 from ..files import output_lock, save_figure_atomic
 from .cases import Case, SweepConfig, check_case, grid, model_of, parameters_of
 from .mapplot import adhesion_maximum_curve, grid_of, heatmap, pyplot
@@ -93,8 +93,11 @@ def simulate_case(spec: dict):
     options = {"solver": spec["solver"], "modes": spec["modes"]} if spec["engine"] == "matrix" else {}
     if spec["h"] is not None:  # the integration step of Exudyn or the implicit solver
         options["h"] = spec["h"]
-    return simulate(model_of(spec), engine=spec["engine"], mesh=spec["mesh"], t_end=spec["t_end"],
-                    output_step=spec["output_step"], **options)
+    result = simulate(model_of(spec), engine=spec["engine"], mesh=spec["mesh"], t_end=spec["t_end"],
+                      output_step=spec["output_step"], **options)
+    if not result.complete and is_interruption(result.message):  # the sweep's Ctrl-C, not the case's outcome
+        raise KeyboardInterrupt(result.message)
+    return result
 
 
 def evaluate_load(spec: dict) -> dict:
