@@ -130,12 +130,14 @@ def test_without_gyroscopic_terms_the_rotor_pair_does_not_split_with_speed(param
 
 
 def test_refined_crossings_are_where_a_direct_solve_has_the_line_frequency(params):
-    d = drive_campbell(params, [84.0, 87.0], f_max_hz=100.0, lines=("fault_torque", "rotor_1x"))
+    # the window holds the 90 Hz fault line's crossing with a hollow-shaft bending mode (83.0 km/h on the
+    # default data) and two of the rotor's 1x line
+    d = drive_campbell(params, [82.0, 87.0], f_max_hz=100.0, lines=("fault_torque", "rotor_1x"))
     fault = [c for c in d.crossings if c.line == "fault_torque"]
     rotor = [c for c in d.crossings if c.line == "rotor_1x"]
     assert fault and rotor
     for c in fault + rotor:
-        assert 84.0 < c.speed_kmh < 87.0
+        assert 82.0 < c.speed_kmh < 87.0
         v = c.speed_kmh / 3.6
         line_hz = 90.0 if c.line == "fault_torque" else v / params.wheel_rail.r * 0.405 / 0.115 / (2 * np.pi)
         assert c.frequency_hz == pytest.approx(line_hz, rel=1e-12)

@@ -17,16 +17,39 @@ def test_coordinates_follow_table_1():
     assert dofs.index("v_28") == 145 + 2 * 6 + 1
 
 
-def test_mass_matrix_is_block_diagonal_eq_4_and_positive_definite(model):
-    M = model.M
-    np.testing.assert_array_equal(M, M.T)
-    assert np.linalg.eigvalsh(M).min() > 0
-    for a in dofs.BLOCKS:
-        for b in dofs.BLOCKS:
-            if a is not b:
-                assert not M[a.start:a.start + a.size, b.start:b.start + b.size].any()
+def test_mass_matrix_is_block_diagonal_eq_4_but_for_the_gearbox_wheel_coupling(model, params):
+    """Eq. (4) blocks; the one entry outside them is I_G between phi_19 and phi_20 (data switch
+    model.gearbox_wheel_coupling, on in the default data, off: exactly the paper's block-diagonal M)."""
+    from dataclasses import replace
+
+    i19, i20 = dofs.index("phi_19"), dofs.index("phi_20")
+    for coupled in (True, False):
+        m = model if coupled else DriveModel.build(replace(params, model=replace(params.model,
+                                                                             gearbox_wheel_coupling=False)))
+        M = m.M.copy()
+        np.testing.assert_array_equal(M, M.T)
+        assert np.linalg.eigvalsh(M).min() > 0
+        assert M[i19, i20] == (params.gearbox_wheel.I_G if coupled else 0.0)
+        M[i19, i20] = M[i20, i19] = 0.0
+        for a in dofs.BLOCKS:
+            for b in dofs.BLOCKS:
+                if a is not b:
+                    assert not M[a.start:a.start + a.size, b.start:b.start + b.size].any()
     # total masses: stator 3000 kg, rotor = shaft steel + 5 x 100 packet + 2 x 25 rings + 25 pinion
     assert M[dofs.index("u_20"), dofs.index("u_20")] == 3000.0
+
+
+def test_gearbox_wheel_kinetic_energy_is_that_of_a_wheel_turning_in_the_turning_gearbox(model, params):
+    """Closed form: the wheel (polar inertia I_G) turns at phi_19' relative to the gearbox, which turns at
+    phi_20' with the stator; the wheel's absolute spin is phi_19' + phi_20' (eq. 15), so the kinetic energy
+    is I_G (phi_19' + phi_20')^2 / 2 plus the rest of the stator, (I_xx - I_G) phi_20'^2 / 2 (the data's
+    stator inertia I_xx includes the wheel)."""
+    I_G, I_xx = params.gearbox_wheel.I_G, params.stator.I_xx
+    for a, b in ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (2.0, -0.5), (0.3, 1.7)):
+        qd = np.zeros(dofs.N_DOF)
+        qd[dofs.index("phi_19")], qd[dofs.index("phi_20")] = a, b
+        T = 0.5 * qd @ model.M @ qd
+        assert T == pytest.approx(0.5 * I_G * (a + b) ** 2 + 0.5 * (I_xx - I_G) * b ** 2, rel=1e-14)
 
 
 def test_rotor_mass_is_shaft_steel_plus_packet_rings_and_pinion(model, params):

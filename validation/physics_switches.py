@@ -1,10 +1,11 @@
-"""What the gyroscopic terms and the shear-deformable shafts change: eigenvalues and the paper's four signals.
+"""What the gyroscopic terms, the shear-deformable shafts and the gearbox wheel's inertia coupling change:
+eigenvalues and the paper's four signals.
 
     python validation/physics_switches.py [--out out/physics_switches]
 
-Four variants of the default data ([model] gyroscopic, shear): both off (the paper's physics), each
-alone, both on (the default). The matrix engine's exact propagator, backlash mesh, 0.2 s. Writes
-physics_switches.md (the tables docs/model.md sect. 16 quotes) and prints it.
+Five variants of the default data ([model] gyroscopic, shear, gearbox_wheel_coupling): all off (the
+paper's physics), each alone, all on (the default). The matrix engine's exact propagator, backlash
+mesh, 0.2 s. Writes physics_switches.md (the tables docs/model.md sect. 16 quotes) and prints it.
 """
 import argparse
 from dataclasses import replace
@@ -17,12 +18,14 @@ from exudyn_drive.analysis.modes import damped_modes
 from exudyn_drive.files import prepare_output_dir, write_atomic
 from exudyn_drive.plots import PAPER_FIGURES
 
-VARIANTS = {"paper physics (both off)": (False, False), "gyroscopic only": (True, False),
-            "shear only": (False, True), "default (both on)": (True, True)}
+PAPER, DEFAULT = "paper physics (all off)", "default (all on)"
+VARIANTS = {PAPER: (False, False, False), "gyroscopic only": (True, False, False), "shear only": (False, True, False),
+            "wheel coupling only": (False, False, True), DEFAULT: (True, True, True)}
 
 
-def variant(params, gyroscopic: bool, shear: bool) -> ed.DriveModel:
-    return ed.DriveModel.build(replace(params, model=replace(params.model, gyroscopic=gyroscopic, shear=shear)))
+def variant(params, gyroscopic: bool, shear: bool, coupling: bool) -> ed.DriveModel:
+    return ed.DriveModel.build(replace(params, model=replace(params.model, gyroscopic=gyroscopic, shear=shear,
+                                                             gearbox_wheel_coupling=coupling)))
 
 
 def main() -> None:
@@ -32,15 +35,15 @@ def main() -> None:
     out = prepare_output_dir(args.out, overwrite=True)
     params = ed.load_parameters()
     models = {name: variant(params, *flags) for name, flags in VARIANTS.items()}
-    lines = ["# Gyroscopic terms and shear: what they change (default data, s0 = 0.005, 200 km/h)", "",
+    lines = ["# Gyroscopic terms, shear, gearbox wheel coupling: what they change (default data, s0 = 0.005, 200 km/h)", "",
              "## Lowest oscillatory damped eigenvalues [Hz] (label of the default's mode)", "",
              "| # | " + " | ".join(VARIANTS) + " | label |", "|---|" + "---|" * (len(VARIANTS) + 1)]
     modes = {name: [m for m in damped_modes(mdl) if m.oscillatory][:16] for name, mdl in models.items()}
     for k in range(16):
         cells = [f"{modes[n][k].re_hz:.3f} ± {modes[n][k].im_hz:.3f}i" for n in VARIANTS]
-        lines.append(f"| {k + 1} | " + " | ".join(cells) + f" | {modes['default (both on)'][k].label} |")
+        lines.append(f"| {k + 1} | " + " | ".join(cells) + f" | {modes[DEFAULT][k].label} |")
     runs = {name: ed.simulate(mdl, "matrix", "backlash", 0.2) for name, mdl in models.items()}
-    ref = runs["paper physics (both off)"]
+    ref = runs[PAPER]
     lines += ["", "## The paper's signals, backlash mesh, exact propagator, 0.2 s", "",
               "peak of |signal|; RMS of the difference to the paper-physics run over the RMS of that run", "",
               "| signal | " + " | ".join(VARIANTS) + " |", "|---|" + "---|" * len(VARIANTS)]

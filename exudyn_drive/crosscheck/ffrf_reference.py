@@ -3,11 +3,11 @@
 * `ritz_basis`: the FFRF bodies' own component-mode reduction on the paper's 187 coordinates
   (per body its six rigid modes about the body origin and its component modes; every other
   coordinate kept), so the matrix model and the FFRF share the truncation;
-* `comparison_system`: eq. (27) with options that make the paper's model the small-motion limit of
-  the finite-rotation drive: the gearbox wheel's inertia coupled to the stator's turn (the paper's
-  block-diagonal M of eq. 4 puts I_G on phi_19 alone, a rigid wheel turning in the stator has
-  I_G (phi_19' + phi_20')^2 / 2), and the gyroscopic terms at the spins of rolling at s0
-  (v (1 + s0) / r rather than v / r).
+* `comparison_system`: eq. (27) with what makes the paper's model the small-motion limit of the
+  finite-rotation drive: the gearbox wheel's inertia coupled to the stator's turn (`model.gearbox_wheel_coupling`,
+  on in the default data: a rigid wheel turning in the stator has I_G (phi_19' + phi_20')^2 / 2, the
+  paper's block-diagonal M of eq. 4 puts I_G on phi_19 alone), and the gyroscopic terms at the
+  spins of rolling at s0 (v (1 + s0) / r rather than v / r).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..drive import dofs
-from ..drive.model import DriveModel, static_state
+from ..drive.model import DriveModel
 from ..reference.system import PiecewiseLinearSystem
 
 
@@ -36,23 +36,21 @@ def ritz_basis(model: DriveModel, bodies: dict) -> np.ndarray:
     return np.hstack(cols + [E])
 
 
-def wheel_coupling(model: DriveModel) -> np.ndarray:
-    """The mass matrix term the paper drops: I_G (phi_19' phi_20' + phi_20' phi_19') (187 x 187)."""
-    M = np.zeros((dofs.N_DOF, dofs.N_DOF))
-    i, j = dofs.index("phi_19"), dofs.index("phi_20")
-    M[i, j] = M[j, i] = model.params.gearbox_wheel.I_G
-    return M
+def with_wheel_coupling(model: DriveModel, on: bool = True) -> DriveModel:
+    """The model with the data switch `model.gearbox_wheel_coupling` set to ``on`` (itself if it already is)."""
+    p = model.params
+    if p.model.gearbox_wheel_coupling == on:
+        return model
+    return DriveModel.build(replace(p, model=replace(p.model, gearbox_wheel_coupling=on)), s0=model.s0,
+                            speed=model.speed, phase=model.torque.phase)
 
 
 def comparison_system(model: DriveModel, mesh: str = "linear", bodies: dict | None = None,
                       coupled_wheel: bool = True, creep_spins: bool = True) -> PiecewiseLinearSystem:
-    """Eq. (27) with the wheel coupling and the rolling spins (the FFRF's small-motion limit); reduced on the
-    FFRF bodies' basis when ``bodies`` is given."""
-    s = PiecewiseLinearSystem.from_model(model, mesh)
-    M, B = s.M, s.B
-    if coupled_wheel:
-        M = M + wheel_coupling(model)
-    if creep_spins and model.params.model.gyroscopic:
-        B = B + model.s0 * model.G  # Omega G scales with the spin: v (1 + s0) / r instead of v / r
-    s = replace(s, M=M, B=B, y0=static_state(M, s.K, s.f_static, s.rigid_mode))
-    return s if bodies is None else s.condensed(ritz_basis(model, bodies))
+    """Eq. (27) with the wheel coupling (whatever the data say) and the rolling spins (the FFRF's
+    small-motion limit); reduced on the FFRF bodies' basis when ``bodies`` is given."""
+    m = with_wheel_coupling(model) if coupled_wheel else model
+    s = PiecewiseLinearSystem.from_model(m, mesh)
+    if creep_spins and m.params.model.gyroscopic:  # Omega G scales with the spin: v (1 + s0) / r, not v / r
+        s = replace(s, B=s.B + m.s0 * m.G)  # (the static state does not depend on B)
+    return s if bodies is None else s.condensed(ritz_basis(m, bodies))

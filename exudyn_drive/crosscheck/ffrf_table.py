@@ -1,7 +1,8 @@
 """(c) and (d) of `validate_ffrf`: the finite-rotation drive against the linear models, and the mesh line.
 
 (c) The full short circuit on the FFRF drive (its own connector and mesh forces) against: the matrix
-model (exact propagator, backlash) with and without the gyroscopic terms, the matrix model reduced
+model (exact propagator, backlash) with and without the gyroscopic terms, with the paper's block-diagonal
+M (no gearbox-wheel coupling, `model.gearbox_wheel_coupling` off), the matrix model reduced
 on the FFRF's component modes (plain, and with the wheel coupling and rolling spins of
 `ffrf_reference`), and the small-rotation Exudyn model with the full mu(s, v) (against the FFRF with
 the same creep law). Per signal: peaks, peak difference, RMS of the difference over the RMS of the
@@ -28,7 +29,7 @@ from ..plots import PAPER_FIGURES
 from ..reference.exact import propagate_exact
 from ..reference.system import PiecewiseLinearSystem
 from ..results import RunResult
-from .ffrf_reference import comparison_system, ritz_basis
+from .ffrf_reference import comparison_system, ritz_basis, with_wheel_coupling
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 
@@ -81,12 +82,16 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
         "exudyn_nonlinear_creep": simulate(model, "exudyn", "backlash", t_end, output_step, h=h, creep="nonlinear"),
         "matrix_wheel_coupling": _matrix_run(model, comparison_system(model, "backlash", None, True, False), t_end,
                                              output_step, "wheel coupling"),
+        "matrix_paper_mass": _matrix_run(model, comparison_system(with_wheel_coupling(model, False), "backlash", None,
+                                                                  False, False), t_end, output_step,
+                                         "the paper's block-diagonal M"),
         "matrix_rolling_spins": _matrix_run(model, comparison_system(model, "backlash", None, False, True), t_end,
                                             output_step, "rolling spins"),
     }
     rows = {
         "ffrf vs matrix (gyroscopic on)": compare(ffrf, runs["matrix_gyro"]),
         "ffrf vs matrix (gyroscopic off)": compare(ffrf, runs["matrix_no_gyro"]),
+        "ffrf vs matrix (the paper's block-diagonal M)": compare(ffrf, runs["matrix_paper_mass"]),
         "ffrf vs matrix on the FFRF modes": compare(ffrf, runs["matrix_reduced"]),
         "ffrf vs matrix on the FFRF modes, wheel coupling, rolling spins": compare(
             ffrf, runs["matrix_reduced_corrected"]),
@@ -95,7 +100,8 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
         "cause: truncation (matrix on the FFRF modes vs full)": compare(runs["matrix_reduced"], runs["matrix_gyro"]),
         "cause: wheel coupling and rolling spins (corrected vs plain, FFRF modes)": compare(
             runs["matrix_reduced_corrected"], runs["matrix_reduced"]),
-        "cause: wheel coupling alone (full matrix model)": compare(runs["matrix_wheel_coupling"], runs["matrix_gyro"]),
+        "cause: wheel coupling alone (full matrix model, with vs without)": compare(runs["matrix_wheel_coupling"],
+                                                                                    runs["matrix_paper_mass"]),
         "cause: rolling spins alone (full matrix model)": compare(runs["matrix_rolling_spins"], runs["matrix_gyro"]),
         "cause: gyroscopic terms (matrix on vs off)": compare(runs["matrix_gyro"], runs["matrix_no_gyro"]),
         "cause: creep law (FFRF nonlinear vs linear creep)": compare(runs["ffrf_nonlinear_creep"], ffrf),

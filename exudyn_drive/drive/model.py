@@ -19,9 +19,9 @@ from .creep import AdhesionLaw, CreepContact, adhesion_law
 from .excitation import ShortCircuitTorque, torque_load_shape
 from .gear import GearMesh
 from .geometry import DriveGeometry
-from .subsystems import (CoordinateMass, FlexibleBody, RigidBody, SpinningInertia, coordinate_masses,
-                         flexible_bodies, gyroscopic_matrix, mass_matrix, place, rigid_bodies,
-                         spinning_inertias)
+from .subsystems import (CoordinateMass, FlexibleBody, InertiaCoupling, RigidBody, SpinningInertia,
+                         coordinate_masses, flexible_bodies, gyroscopic_matrix, inertia_couplings, mass_matrix, place,
+                         rigid_bodies, spinning_inertias)
 
 
 def static_state(M: np.ndarray, K: np.ndarray, f: np.ndarray, rigid_mode: np.ndarray) -> np.ndarray:
@@ -47,6 +47,7 @@ class DriveModel:
     rigid: tuple[RigidBody, ...]
     masses: tuple[CoordinateMass, ...]
     spinning: tuple[SpinningInertia, ...]
+    inertia_couplings: tuple[InertiaCoupling, ...]
     couplings: tuple[Coupling, ...]
     mesh: GearMesh
     contacts: tuple[CreepContact, CreepContact]
@@ -75,7 +76,8 @@ class DriveModel:
         contacts = tuple(CreepContact.from_parameters(params, n, law) for n in dofs.WHEEL_NODES)
         return cls(params=params, s0=s0, speed=speed, geometry=geom, bodies=flexible_bodies(params),
                    rigid=rigid_bodies(params), masses=coordinate_masses(params), spinning=spinning_inertias(params),
-                   couplings=tuple(all_couplings(params, geom)), mesh=GearMesh.from_parameters(params.gear, geom),
+                   inertia_couplings=inertia_couplings(params), couplings=tuple(all_couplings(params, geom)),
+                   mesh=GearMesh.from_parameters(params.gear, geom),
                    contacts=contacts, torque=ShortCircuitTorque.from_parameters(params, contacts[0].mu0, phase),
                    law=law)
 

@@ -85,6 +85,19 @@ class CoordinateMass:
     mass: float
 
 
+@dataclass(frozen=True)
+class InertiaCoupling:
+    """A mass-matrix term between two coordinates: ``inertia`` at (a, b) and (b, a) of M. The gearbox wheel
+    turns by phi_19 relative to the gearbox, which turns by phi_20 with the stator (eq. 15), so its
+    kinetic energy is I_G (phi_19' + phi_20')^2 / 2: I_G on phi_19 (`CoordinateMass`), I_G on phi_20
+    (inside the stator's I_xx: the data's stator includes the wheel) and I_G between the two."""
+
+    name: str
+    coordinate_a: str
+    coordinate_b: str
+    inertia: float
+
+
 def _steel(p: DriveParameters) -> Material:
     return Material(E=p.steel.E, G=p.steel.G, density=p.steel.density)
 
@@ -155,6 +168,14 @@ def coordinate_masses(p: DriveParameters) -> tuple[CoordinateMass, ...]:
             CoordinateMass("track_28", "v_28", p.track.m_R), CoordinateMass("track_30", "v_30", p.track.m_R))
 
 
+def inertia_couplings(p: DriveParameters) -> tuple[InertiaCoupling, ...]:
+    """The gearbox wheel's coupling of phi_19 and phi_20 when ``model.gearbox_wheel_coupling`` is on (the
+    paper's block-diagonal M of eq. 4 leaves it out)."""
+    if not p.model.gearbox_wheel_coupling:
+        return ()
+    return (InertiaCoupling("gearbox_wheel_coupling", "phi_19", "phi_20", p.gearbox_wheel.I_G),)
+
+
 def place(body: FlexibleBody) -> tuple[np.ndarray, np.ndarray]:
     """Global 187 x 187 mass and stiffness of a flexible body (its nodes' own frames)."""
     mats = body.matrices
@@ -182,7 +203,8 @@ def gyroscopic_matrix(p: DriveParameters) -> np.ndarray:
 
 
 def mass_matrix(p: DriveParameters) -> np.ndarray:
-    """Global M of eq. (4): diag[M_RM, I_G, M_S, M_H, M_W] (track masses in M_W)."""
+    """Global M of eq. (4): diag[M_RM, I_G, M_S, M_H, M_W] (track masses in M_W), plus the gearbox wheel's
+    coupling of phi_19 and phi_20 when the data switch it on (`inertia_couplings`)."""
     M = np.zeros((dofs.N_DOF, dofs.N_DOF))
     for body in flexible_bodies(p):
         M += place(body)[0]
@@ -192,4 +214,8 @@ def mass_matrix(p: DriveParameters) -> np.ndarray:
     for cm in coordinate_masses(p):
         i = dofs.index(cm.coordinate)
         M[i, i] += cm.mass
+    for ic in inertia_couplings(p):
+        i, j = dofs.index(ic.coordinate_a), dofs.index(ic.coordinate_b)
+        M[i, j] += ic.inertia
+        M[j, i] += ic.inertia
     return M

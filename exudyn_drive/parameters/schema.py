@@ -34,6 +34,7 @@ class ModelOptions:
 
     gyroscopic: bool = field(metadata={"unit": "", "check": "bool"})
     shear: bool = field(metadata={"unit": "", "check": "bool"})
+    gearbox_wheel_coupling: bool = field(metadata={"unit": "", "check": "bool"})
 
 
 @dataclass(frozen=True)
