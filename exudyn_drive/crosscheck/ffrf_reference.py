@@ -36,20 +36,22 @@ def ritz_basis(model: DriveModel, bodies: dict) -> np.ndarray:
     return np.hstack(cols + [E])
 
 
-def with_wheel_coupling(model: DriveModel, on: bool = True) -> DriveModel:
-    """The model with the data switch `model.gearbox_wheel_coupling` set to ``on`` (itself if it already is)."""
+def with_switches(model: DriveModel, **switches: bool) -> DriveModel:
+    """The model at its operating point with the data's ``[model]`` switches set as given (``gyroscopic``,
+    ``shear``, ``gearbox_wheel_coupling``); the model itself if they already are."""
     p = model.params
-    if p.model.gearbox_wheel_coupling == on:
+    if all(getattr(p.model, k) == v for k, v in switches.items()):
         return model
-    return DriveModel.build(replace(p, model=replace(p.model, gearbox_wheel_coupling=on)), s0=model.s0,
-                            speed=model.speed, phase=model.torque.phase)
+    return DriveModel.build(replace(p, model=replace(p.model, **switches)), s0=model.s0, speed=model.speed,
+                            phase=model.torque.phase)
 
 
 def comparison_system(model: DriveModel, mesh: str = "linear", bodies: dict | None = None,
                       coupled_wheel: bool = True, creep_spins: bool = True) -> PiecewiseLinearSystem:
-    """Eq. (27) with the wheel coupling (whatever the data say) and the rolling spins (the FFRF's
-    small-motion limit); reduced on the FFRF bodies' basis when ``bodies`` is given."""
-    m = with_wheel_coupling(model) if coupled_wheel else model
+    """Eq. (27) with the wheel coupling (``coupled_wheel``: on whatever the data say; False: as the data
+    say) and the rolling spins (the FFRF's small-motion limit); reduced on the FFRF bodies' basis when
+    ``bodies`` is given."""
+    m = with_switches(model, gearbox_wheel_coupling=True) if coupled_wheel else model
     s = PiecewiseLinearSystem.from_model(m, mesh)
     if creep_spins and m.params.model.gyroscopic:  # Omega G scales with the spin: v (1 + s0) / r, not v / r
         s = replace(s, B=s.B + m.s0 * m.G)  # (the static state does not depend on B)

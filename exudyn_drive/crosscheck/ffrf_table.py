@@ -17,7 +17,6 @@ fault torque) and +-2 x 90 Hz.
 """
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +28,7 @@ from ..plots import PAPER_FIGURES
 from ..reference.exact import propagate_exact
 from ..reference.system import PiecewiseLinearSystem
 from ..results import RunResult
-from .ffrf_reference import comparison_system, ritz_basis, with_wheel_coupling
+from .ffrf_reference import comparison_system, ritz_basis, with_switches
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 
@@ -67,14 +66,12 @@ def compare(a: RunResult, b: RunResult) -> dict:
 def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float, output_step: float,
                      **kw) -> tuple[dict, dict]:
     """(c): the comparisons and the decomposition rows; returns (table, runs)."""
-    p = model.params
     bodies = ffrf.drive.bodies
     runs = {
         "ffrf_nonlinear_creep": run_ffrf(model, t_end=t_end, h=h, output_step=output_step, creep="nonlinear", **kw),
         "matrix_gyro": simulate(model, "matrix", "backlash", t_end, output_step, solver="exact"),
-        "matrix_no_gyro": simulate(DriveModel.build(replace(p, model=replace(p.model, gyroscopic=False)),
-                                                    s0=model.s0, speed=model.speed),
-                                   "matrix", "backlash", t_end, output_step, solver="exact"),
+        "matrix_no_gyro": simulate(with_switches(model, gyroscopic=False), "matrix", "backlash", t_end,
+                                   output_step, solver="exact"),
         "matrix_reduced": _matrix_run(model, PiecewiseLinearSystem.from_model(model, "backlash").condensed(
             ritz_basis(model, bodies)), t_end, output_step, "FFRF modes"),
         "matrix_reduced_corrected": _matrix_run(model, comparison_system(model, "backlash", bodies), t_end,
@@ -82,9 +79,8 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
         "exudyn_nonlinear_creep": simulate(model, "exudyn", "backlash", t_end, output_step, h=h, creep="nonlinear"),
         "matrix_wheel_coupling": _matrix_run(model, comparison_system(model, "backlash", None, True, False), t_end,
                                              output_step, "wheel coupling"),
-        "matrix_paper_mass": _matrix_run(model, comparison_system(with_wheel_coupling(model, False), "backlash", None,
-                                                                  False, False), t_end, output_step,
-                                         "the paper's block-diagonal M"),
+        "matrix_paper_mass": simulate(with_switches(model, gearbox_wheel_coupling=False), "matrix", "backlash",
+                                      t_end, output_step, solver="exact"),
         "matrix_rolling_spins": _matrix_run(model, comparison_system(model, "backlash", None, False, True), t_end,
                                             output_step, "rolling spins"),
     }

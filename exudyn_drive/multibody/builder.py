@@ -186,9 +186,10 @@ class DriveBuilder(ItemRecorder):
             M[k, k] = cm.mass
             self.generic(f"mass_{cm.name}", [node], M=M)
         for ic in self.model.inertia_couplings:  # I_G between phi_19 and phi_20 (on the two nodes' coordinates)
-            nodes = [dofs.node_of_index(dofs.index(c)) for c in (ic.coordinate_a, ic.coordinate_b)]
+            ab = [dofs.index(ic.coordinate_a), dofs.index(ic.coordinate_b)]
+            nodes = [dofs.node_of_index(k) for k in ab]
             idx, signs = indices_and_signs(self.geom, nodes)
-            i, j = (int(np.flatnonzero(idx == dofs.index(c))[0]) for c in (ic.coordinate_a, ic.coordinate_b))
+            i, j = (int(np.flatnonzero(idx == k)[0]) for k in ab)
             M = np.zeros((idx.size, idx.size))
             M[i, j] = M[j, i] = ic.inertia
             self.generic(ic.name, nodes, M=self.to_S(M, signs))

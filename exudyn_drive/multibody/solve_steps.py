@@ -89,8 +89,9 @@ def stop_on_first_interrupt(mbs):
     """While the solver runs, a first Ctrl-C (SIGINT) sets Exudyn's stop flag (what the renderer's quit
     key does): the solve ends after the current step, without an exception inside a user function,
     and the run keeps what it computed. A second Ctrl-C raises KeyboardInterrupt as usual. Yields a dict
-    whose ``"interrupted"`` becomes True. Only in the main thread with Python's default SIGINT handler
-    (elsewhere Ctrl-C behaves as before)."""
+    whose ``"interrupted"`` becomes True; on the way out the handler and the flag (it stays with the
+    system: a later solve must run) are put back. Only in the main thread with Python's default SIGINT
+    handler (elsewhere Ctrl-C behaves as before)."""
     state = {"interrupted": False}
     if threading.current_thread() is not threading.main_thread() or \
             signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
@@ -107,6 +108,8 @@ def stop_on_first_interrupt(mbs):
         yield state
     finally:
         signal.signal(signal.SIGINT, signal.default_int_handler)
+        if state["interrupted"]:
+            mbs.SetRenderEngineStopFlag(False)
 
 
 def _solve(drive: ExudynDrive, sim, verbose: bool) -> tuple[bool, str]:
@@ -127,7 +130,6 @@ def _solve(drive: ExudynDrive, sim, verbose: bool) -> tuple[bool, str]:
             if not (interrupt["interrupted"] or "KeyboardInterrupt" in str(e)):
                 raise
             return False, f"{INTERRUPTED} during a Python user function of the solve)"
-    drive.mbs.SetRenderEngineStopFlag(False)  # the flag stays with the system: a later solve must run
     if interrupt["interrupted"]:
         return False, f"{INTERRUPTED}): the solve ended after the step it was in"
     return ok, "" if ok else "Exudyn solver did not finish: " + " ".join(buf.getvalue().split())[-300:]
