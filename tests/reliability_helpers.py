@@ -1,5 +1,9 @@
-"""Shared by the reliability tests: one complete result with figures, computed once per session."""
+"""Shared by the reliability tests: one complete result with figures, computed once per session; waiting for
+a moment of a running process."""
+import time
 from pathlib import Path
+
+import pytest
 
 _CACHE: dict[str, Path] = {}
 RUN = ["run", "--engine", "matrix", "--t-end", "0.005"]
@@ -14,3 +18,14 @@ def previous_result(tmp_path_factory) -> Path:
         assert main(RUN + ["--out", str(out)]) == 0
         _CACHE["run"] = out
     return _CACHE["run"]
+
+
+def wait_for(condition, proc, what: str, timeout: float = 180.0) -> None:
+    """Poll until ``condition()``; fail if the process ends first or the timeout passes."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if proc.poll() is not None:
+            pytest.fail(f"the run ended (status {proc.returncode}) before {what}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"{what}: not within {timeout:g} s")
+        time.sleep(0.002)

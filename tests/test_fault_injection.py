@@ -10,12 +10,11 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 import uuid
 from pathlib import Path
 
 import pytest
-from reliability_helpers import previous_result
+from reliability_helpers import previous_result, wait_for
 
 from exudyn_drive.cli import main
 
@@ -144,16 +143,6 @@ def test_a_writer_killed_between_its_final_moves_is_undone_by_the_next_run(previ
     verify_output(out)
 
 
-def _wait_for(condition, proc, what, timeout=120.0):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if proc.poll() is not None:
-            pytest.fail(f"the first run ended (status {proc.returncode}) before {what}")
-        if time.monotonic() > deadline:
-            pytest.fail(f"{what}: not within {timeout:g} s")
-        time.sleep(0.005)
-
-
 def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_completes(tmp_path, capsys):
     """Guards against: two runs into one folder at once; both reported success and one result was lost. Now the
     second is refused in one line naming the first."""
@@ -162,7 +151,7 @@ def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_completes(tm
     first = subprocess.Popen(RUN[:-1] + ["0.05", "--no-figures", "--out", str(out)], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=ENV, cwd=REPO)
     try:
-        _wait_for(lambda: lock.exists() and lock.read_text(), first, "it locked the folder")
+        wait_for(lambda: lock.exists() and lock.read_text(), first, "it locked the folder", timeout=120.0)
         assert main(RUN[3:] + ["--s0", "0.004", "--no-figures", "--overwrite", "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "in use by another exudyn-drive process" in err[0] and f"pid {first.pid}" in err[0]

@@ -39,6 +39,16 @@ def delta(mesh, P):
     return mesh.evaluate(x16, A16, z, z, xS, AS, z, z, AW, z).delta
 
 
+def random_state(seed: int, nodes, scale: float) -> np.ndarray:
+    """Paper coordinates (187,) with normal random values of size ``scale`` on the coordinates of ``nodes``."""
+    rng = np.random.default_rng(seed)
+    q = np.zeros(dofs.N_DOF)
+    for i in range(dofs.N_DOF):
+        if dofs.node_of_index(i) in nodes:
+            q[i] = scale * rng.standard_normal()
+    return q
+
+
 def test_small_motion_limit_is_c_G(exact_model):
     m = exact_model
     mesh = mesh_of(m)
@@ -56,11 +66,7 @@ def test_small_motion_limit_is_c_G(exact_model):
 def test_a_rigid_motion_of_the_gearbox_changes_nothing(exact_model):
     m = exact_model
     mesh = mesh_of(m)
-    rng = np.random.default_rng(5)
-    q = np.zeros(dofs.N_DOF)
-    for i in range(dofs.N_DOF):
-        if dofs.node_of_index(i) in (16, 19):
-            q[i] = 1e-4 * rng.standard_normal()
+    q = random_state(5, (16, 19), 1e-4)
     d0 = delta(mesh, poses(m, q))
     x16, A16, xS, AS, AW = poses(m, q)
     G = Rotation.from_rotvec([0.3, -0.2, 0.4]).as_matrix()  # finite: 0.5 rad
@@ -87,11 +93,7 @@ def test_rolling_many_turns_leaves_delta_bounded(model):
 def test_loads_are_the_virtual_work_of_the_mesh_force(exact_model):
     m = exact_model
     mesh = mesh_of(m)
-    rng = np.random.default_rng(6)
-    q = np.zeros(dofs.N_DOF)
-    for i in range(dofs.N_DOF):
-        if dofs.node_of_index(i) in (16, 19, 20):
-            q[i] = 1e-3 * rng.standard_normal()
+    q = random_state(6, (16, 19, 20), 1e-3)
     x16, A16, xS, AS, AW = poses(m, q)
     z = np.zeros(3)
     st = mesh.evaluate(x16, A16, z, z, xS, AS, z, z, AW, z)

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pytest
+from reliability_helpers import wait_for
 
 from exudyn_drive.cli import main
 from exudyn_drive.drive.excitation import ShortCircuitTorque
@@ -92,17 +93,6 @@ def test_a_diverging_run_says_so_and_keeps_what_it_has():
     assert 10 < tr.t.size < 1001 and np.all(np.isfinite(tr.y))
 
 
-def _wait_for(condition, proc, what: str, timeout: float = 180.0) -> None:
-    """Poll until ``condition()``; fail if the process ends first or the timeout passes."""
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if proc.poll() is not None:
-            pytest.fail(f"the run ended (status {proc.returncode}) before {what}")
-        if time.monotonic() > deadline:
-            pytest.fail(f"{what}: not within {timeout:g} s")
-        time.sleep(0.002)
-
-
 def _assert_whole_or_nothing(out):
     """The folder holds a complete result (its manifest verifies, every file parses whole) or no result file."""
     from exudyn_drive.files import verify_output
@@ -142,7 +132,7 @@ def test_killed_run_leaves_its_files_all_or_none(tmp_path):
         p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--engine", "matrix", "--t-end", "0.05",
                               "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            _wait_for(lambda: condition(out), p, what)
+            wait_for(lambda: condition(out), p, what)
         finally:
             p.send_signal(signal.SIGKILL)
             p.wait()
