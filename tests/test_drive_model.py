@@ -20,12 +20,10 @@ def test_coordinates_follow_table_1():
 def test_mass_matrix_is_block_diagonal_eq_4_but_for_the_gearbox_wheel_coupling(model, params):
     """Eq. (4) blocks; the one entry outside them is I_G between phi_19 and phi_20 (data switch
     model.gearbox_wheel_coupling, on in the default data, off: exactly the paper's block-diagonal M)."""
-    from dataclasses import replace
-
     i19, i20 = dofs.index("phi_19"), dofs.index("phi_20")
+    assert model.with_switches(gearbox_wheel_coupling=True) is model  # the default data have it on
     for coupled in (True, False):
-        m = model if coupled else DriveModel.build(replace(params, model=replace(params.model,
-                                                                             gearbox_wheel_coupling=False)))
+        m = model.with_switches(gearbox_wheel_coupling=coupled)
         M = m.M.copy()
         np.testing.assert_array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0

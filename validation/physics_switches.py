@@ -8,7 +8,6 @@ paper's physics), each alone, all on (the default). The matrix engine's exact pr
 mesh, 0.2 s. Writes physics_switches.md (the tables docs/model.md sect. 16 quotes) and prints it.
 """
 import argparse
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +22,6 @@ VARIANTS = {PAPER: (False, False, False), "gyroscopic only": (True, False, False
             "wheel coupling only": (False, False, True), DEFAULT: (True, True, True)}
 
 
-def variant(params, gyroscopic: bool, shear: bool, coupling: bool) -> ed.DriveModel:
-    return ed.DriveModel.build(replace(params, model=replace(params.model, gyroscopic=gyroscopic, shear=shear,
-                                                             gearbox_wheel_coupling=coupling)))
 
 
 def main() -> None:
@@ -33,8 +29,9 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("out/physics_switches"))
     args = ap.parse_args()
     out = prepare_output_dir(args.out, overwrite=True)
-    params = ed.load_parameters()
-    models = {name: variant(params, *flags) for name, flags in VARIANTS.items()}
+    base = ed.paper_case()
+    models = {name: base.with_switches(gyroscopic=g, shear=sh, gearbox_wheel_coupling=c)
+              for name, (g, sh, c) in VARIANTS.items()}
     lines = ["# Gyroscopic terms, shear, gearbox wheel coupling: what they change (default data, s0 = 0.005, 200 km/h)", "",
              "## Lowest oscillatory damped eigenvalues [Hz] (label of the default's mode)", "",
              "| # | " + " | ".join(VARIANTS) + " | label |", "|---|" + "---|" * (len(VARIANTS) + 1)]

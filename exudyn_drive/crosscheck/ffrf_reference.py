@@ -36,22 +36,12 @@ def ritz_basis(model: DriveModel, bodies: dict) -> np.ndarray:
     return np.hstack(cols + [E])
 
 
-def with_switches(model: DriveModel, **switches: bool) -> DriveModel:
-    """The model at its operating point with the data's ``[model]`` switches set as given (``gyroscopic``,
-    ``shear``, ``gearbox_wheel_coupling``); the model itself if they already are."""
-    p = model.params
-    if all(getattr(p.model, k) == v for k, v in switches.items()):
-        return model
-    return DriveModel.build(replace(p, model=replace(p.model, **switches)), s0=model.s0, speed=model.speed,
-                            phase=model.torque.phase)
-
-
 def comparison_system(model: DriveModel, mesh: str = "linear", bodies: dict | None = None,
                       coupled_wheel: bool = True, creep_spins: bool = True) -> PiecewiseLinearSystem:
     """Eq. (27) with the wheel coupling (``coupled_wheel``: on whatever the data say; False: as the data
     say) and the rolling spins (the FFRF's small-motion limit); reduced on the FFRF bodies' basis when
     ``bodies`` is given."""
-    m = with_switches(model, gearbox_wheel_coupling=True) if coupled_wheel else model
+    m = model.with_switches(gearbox_wheel_coupling=True) if coupled_wheel else model
     s = PiecewiseLinearSystem.from_model(m, mesh)
     if creep_spins and m.params.model.gyroscopic:  # Omega G scales with the spin: v (1 + s0) / r, not v / r
         s = replace(s, B=s.B + m.s0 * m.G)  # (the static state does not depend on B)

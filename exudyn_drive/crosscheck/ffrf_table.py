@@ -28,7 +28,7 @@ from ..plots import PAPER_FIGURES
 from ..reference.exact import propagate_exact
 from ..reference.system import PiecewiseLinearSystem
 from ..results import RunResult
-from .ffrf_reference import comparison_system, ritz_basis, with_switches
+from .ffrf_reference import comparison_system, ritz_basis
 
 PAPER_SIGNALS = tuple(sig for sig, _ in PAPER_FIGURES.values())
 
@@ -70,7 +70,7 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
     runs = {
         "ffrf_nonlinear_creep": run_ffrf(model, t_end=t_end, h=h, output_step=output_step, creep="nonlinear", **kw),
         "matrix_gyro": simulate(model, "matrix", "backlash", t_end, output_step, solver="exact"),
-        "matrix_no_gyro": simulate(with_switches(model, gyroscopic=False), "matrix", "backlash", t_end,
+        "matrix_no_gyro": simulate(model.with_switches(gyroscopic=False), "matrix", "backlash", t_end,
                                    output_step, solver="exact"),
         "matrix_reduced": _matrix_run(model, PiecewiseLinearSystem.from_model(model, "backlash").condensed(
             ritz_basis(model, bodies)), t_end, output_step, "FFRF modes"),
@@ -79,7 +79,7 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
         "exudyn_nonlinear_creep": simulate(model, "exudyn", "backlash", t_end, output_step, h=h, creep="nonlinear"),
         "matrix_wheel_coupling": _matrix_run(model, comparison_system(model, "backlash", None, True, False), t_end,
                                              output_step, "wheel coupling"),
-        "matrix_paper_mass": simulate(with_switches(model, gearbox_wheel_coupling=False), "matrix", "backlash",
+        "matrix_paper_mass": simulate(model.with_switches(gearbox_wheel_coupling=False), "matrix", "backlash",
                                       t_end, output_step, solver="exact"),
         "matrix_rolling_spins": _matrix_run(model, comparison_system(model, "backlash", None, False, True), t_end,
                                             output_step, "rolling spins"),

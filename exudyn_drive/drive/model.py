@@ -81,6 +81,15 @@ class DriveModel:
                    contacts=contacts, torque=ShortCircuitTorque.from_parameters(params, contacts[0].mu0, phase),
                    law=law)
 
+    def with_switches(self, **switches: bool) -> "DriveModel":
+        """This drive at its operating point with the data's ``[model]`` switches set as given
+        (``gyroscopic``, ``shear``, ``gearbox_wheel_coupling``); itself if they already are."""
+        p = self.params
+        if all(getattr(p.model, k) == v for k, v in switches.items()):
+            return self
+        return DriveModel.build(replace(p, model=replace(p.model, **switches)), s0=self.s0, speed=self.speed,
+                                phase=self.torque.phase)
+
     # ---- matrices of eq. (4) and (27) ----
     @cached_property
     def M(self) -> np.ndarray:
