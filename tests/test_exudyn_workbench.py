@@ -172,6 +172,12 @@ def test_the_finite_rotation_drive_builds_without_a_deprecation_warning(model):
     assert b.items.types["bearing_B2"] == "ObjectConnectorRigidBodySpringDamper"
     assert mbs.GetMarker(mbs.GetObject(b.items.objects["bearing_B2"])["markerNumbers"][0])["markerType"] in (
         "SuperElementRigid", "BodyRigid")
+    # couplings between two spinning parts measure their rotation intrinsically (axisymmetric,
+    # tests/test_ffrf_connectors.py); a bearing (one side standing) in the stator's frame
+    intrinsic = {name: bool(mbs.GetObjectParameter(b.items.objects[name], "useIntrinsicFormulation"))
+                 for name in ("disc_clutch", "claw_clutch", "bars_17_6", "bars_18_10", "bearing_B1", "bearing_B2")}
+    assert intrinsic == {"disc_clutch": True, "claw_clutch": True, "bars_17_6": True, "bars_18_10": True,
+                         "bearing_B1": False, "bearing_B2": False}
 
 
 def test_ctrl_c_during_the_solve_ends_it_after_the_step_and_keeps_what_was_computed(model):

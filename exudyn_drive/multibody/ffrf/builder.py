@@ -17,7 +17,9 @@ What each part becomes (docs/ffrf.md):
 Connector damping between two spinning markers acts on their relative angular velocity, which
 for a deflection frozen in space contains Omega (e_1 - e_0), the spin times the relative tilt: a
 rotating damping the paper's linear coupling damping does not have. A skew rotational stiffness
-d Omega (e_x x theta) in the joint frame cancels it to first order (`spin_compensation`).
+d Omega (e_x x theta) in the joint frame cancels it to first order (`spin_compensation`). Such a
+connector measures its relative rotation intrinsically, not by Tait-Bryan angles, so that it is
+axisymmetric (`coupling_connector`).
 
 ``static=True`` builds the same drive for Exudyn's static solver: nothing spins (no spin stiffening
 or compensation), the creep is its static force f_0, the torque the steady one, a torsion gauge holds
@@ -79,6 +81,28 @@ def spin_compensation(damping: np.ndarray, spin: float) -> np.ndarray:
     d_y, d_z = float(damping[4]), float(damping[5])
     K[4, 5], K[5, 4] = -d_y * spin, d_z * spin
     return K
+
+
+def coupling_connector(eii, name: str, markers: list[int], stiffness, damping, spin_a: float, spin_b: float,
+                       compensate: bool = True):
+    """The `ObjectConnectorRigidBodySpringDamper` of a coupling (diagonal stiffness and damping, joint axes of
+    the markers) between parts spinning at ``spin_a`` and ``spin_b`` [rad/s] (0: not spinning).
+
+    Between two spinning parts (clutches, copper bars) the relative rotation is measured intrinsically (the
+    rotation vector of the SE(3) logarithm, in the mid frame), which is axisymmetric: turning both sides
+    together about the shaft axis changes nothing. Tait-Bryan angles in a joint frame that turns with the
+    shaft are not: a relative tilt beta frozen in space adds beta^2 / 4 sin(2 gamma) to the torsion angle at
+    the turn gamma, a twice-per-revolution torque k_phi beta^2 / 4 (about 60 N m per clutch on the default data,
+    docs/ffrf.md sect. 4). With one side standing (bearings: no rotational stiffness) the connector measures
+    in marker 0's frame, the standing side. ``compensate``: add `spin_compensation` at the common spin."""
+    k, d = np.asarray(stiffness, dtype=float), np.asarray(damping, dtype=float)
+    K = np.diag(k)
+    spin = min(spin_a, spin_b)
+    if compensate and spin:
+        K = K + spin_compensation(d, spin)
+    return eii.ObjectConnectorRigidBodySpringDamper(
+        name=name, markerNumbers=list(markers), stiffness=K.tolist(), damping=np.diag(d).tolist(),
+        useIntrinsicFormulation=bool(spin_a) and bool(spin_b))
 
 
 class FFRFDriveBuilder(ItemRecorder):
@@ -251,13 +275,8 @@ class FFRFDriveBuilder(ItemRecorder):
             # each marker's axes turned to the coupling's principal frame F (its localHT)
             m0 = self.turned_marker(f"{c.name}_0", b, c.point, c.name, F)
             m1 = self.turned_marker(f"{c.name}_1", a, c.point, c.name, F)
-            K = np.diag(k)
-            spin = min(self.spin_of(a), self.spin_of(b))
-            if not self.static and spin:
-                K = K + spin_compensation(d, spin)
-            self.add_object(c.name, eii.ObjectConnectorRigidBodySpringDamper(
-                name=c.name, markerNumbers=[m0, m1], stiffness=K.tolist(), damping=np.diag(d).tolist(),
-                useIntrinsicFormulation=False))
+            self.add_object(c.name, coupling_connector(eii, c.name, [m0, m1], k, d, self.spin_of(a), self.spin_of(b),
+                                                       compensate=not self.static))
 
     def add_track_masses(self) -> None:
         """m_R moving vertically with the wheel centre (the paper's track mass on v_28, v_30)."""
