@@ -211,9 +211,13 @@ def write_figures(report: dict, runs: dict, series, fig_dir: Path) -> None:
     if "ffrf" in runs and "matrix_gyro" in runs:
         for name in PAPER_SIGNALS:
             fig, ax = plt.subplots(figsize=(8, 3.5))
-            for key, style in (("matrix_gyro", "-"), ("matrix_reduced_corrected", "--"), ("ffrf", "-")):
-                r = runs[key]
-                ax.plot(r.t, signals_of(r)[name], style, lw=0.8, label=key.replace("_", " "))
+            for key, style, label in (("matrix_paper_mass", ":", "matrix, the paper's block-diagonal M"),
+                                      ("matrix_gyro", "-", "matrix (the data's model)"),
+                                      ("matrix_reduced_corrected", "--", "matrix on the FFRF modes, rolling spins"),
+                                      ("ffrf", "-", "FFRF (finite rotations)")):
+                if key in runs:
+                    r = runs[key]
+                    ax.plot(r.t, signals_of(r)[name], style, lw=0.8, label=label)
             ax.set_xlabel("time [s]")
             ax.set_ylabel(f"{name} [{units[name]}]")
             ax.legend(fontsize=8)
