@@ -54,6 +54,22 @@ def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", 
     return run_exudyn(model, mesh=mesh, t_end=t_end, output_step=output_step, **options)
 
 
+def simulate_signals(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", t_end: float = 0.2,
+                     output_step: float = 1e-4, **options):
+    """`simulate` for a caller that needs the run's signals only (`signal`, `event_summary`, the outcome).
+
+    The same run with the same options; on the matrix engine its `reference.run.SystemRun` (the
+    signals evaluated on the system's coordinates, q not formed: a condensed run's row of a
+    load map costs less), on Exudyn the `RunResult`.
+    """
+    check_engine_options(engine, options)
+    if engine == "matrix":
+        from .reference.run import solve_matrix
+
+        return solve_matrix(model, mesh=mesh, t_end=t_end, output_step=output_step, **options)
+    return simulate(model, engine, mesh, t_end, output_step, **options)
+
+
 def paper_case(params=None, **changes) -> DriveModel:
     """The drive at the operating point of its data (the default data: the paper's s0 = 0.005, 200 km/h,
     N0 = 1e5 N); ``changes`` are passed to `DriveModel.build` (s0, speed [m/s], phase)."""
@@ -61,4 +77,5 @@ def paper_case(params=None, **changes) -> DriveModel:
     return DriveModel.build(params, **changes)
 
 
-__all__ = ["DriveModel", "RunResult", "data_file", "load_parameters", "paper_case", "simulate"]
+__all__ = ["DriveModel", "RunResult", "data_file", "load_parameters", "paper_case", "simulate",
+           "simulate_signals"]

@@ -26,8 +26,42 @@ RUN_FIGURE_STEMS = ("fig09_gear_mesh_force", "fig10_silent_block_B_force", "fig1
 LEGACY_RUN_FILES = ("sensors.csv", "summary.json") + tuple(f"figures/{s}.png" for s in RUN_FIGURE_STEMS)
 
 
+def outcome(t: np.ndarray, complete: bool, message: str) -> tuple[bool, str]:
+    """(complete, message) of a run: complete only if it computed something, at least one output interval."""
+    if complete and np.size(t) < 2:
+        return False, f"nothing computed: {np.size(t)} output sample (t_end shorter than the output interval?)"
+    return complete, message
+
+
+class SignalAccess:
+    """A run's signals by name and its mesh events, from ``signals``, ``events``, ``t`` and ``events_located``."""
+
+    signals: list[Signal]
+    events: tuple[MeshEvent, ...] | None
+    events_located: str
+    t: np.ndarray
+
+    def signal(self, name: str) -> Signal:
+        for s in self.signals:
+            if s.name == name:
+                return s
+        raise KeyError(f"signal {name!r}: expected one of {[s.name for s in self.signals]}")
+
+    def event_summary(self) -> dict:
+        if self.events is not None:
+            ev = self.events
+            first = next((e.time for e in ev if e.before == CONTACT), None)
+            return {"first_mesh_opening_s": first,
+                    "mesh_contact_losses": sum(e.before == CONTACT for e in ev),
+                    "back_flank_contacts": sum(e.after == BACK_FLANK for e in ev),
+                    "events_located": self.events_located}
+        out = mesh_events(self.t, self.signal("mesh_regime").values)
+        out["events_located"] = "at the output samples"
+        return out
+
+
 @dataclass(frozen=True, eq=False)
-class RunResult:
+class RunResult(SignalAccess):
     """Coordinates q, q' (187 x nt) of one simulated fault, with what produced them."""
 
     model: DriveModel
@@ -48,33 +82,13 @@ class RunResult:
     exudyn_signals: dict | None = None  # Exudyn engine: the paper's quantities from Exudyn's own sensors
 
     def __post_init__(self):
-        # a run is complete only if it computed something: at least one output interval
-        if self.complete and np.size(self.t) < 2:
-            object.__setattr__(self, "complete", False)
-            object.__setattr__(self, "message", f"nothing computed: {np.size(self.t)} output sample (t_end shorter "
-                                                "than the output interval?)")
+        complete, message = outcome(self.t, self.complete, self.message)
+        object.__setattr__(self, "complete", complete)
+        object.__setattr__(self, "message", message)
 
     @cached_property
     def signals(self) -> list[Signal]:
         return derived_signals(self.model, self.t, self.q, self.qd, backlash=self.mesh == "backlash")
-
-    def signal(self, name: str) -> Signal:
-        for s in self.signals:
-            if s.name == name:
-                return s
-        raise KeyError(f"signal {name!r}: expected one of {[s.name for s in self.signals]}")
-
-    def event_summary(self) -> dict:
-        if self.events is not None:
-            ev = self.events
-            first = next((e.time for e in ev if e.before == CONTACT), None)
-            return {"first_mesh_opening_s": first,
-                    "mesh_contact_losses": sum(e.before == CONTACT for e in ev),
-                    "back_flank_contacts": sum(e.after == BACK_FLANK for e in ev),
-                    "events_located": self.events_located}
-        out = mesh_events(self.t, self.signal("mesh_regime").values)
-        out["events_located"] = "at the output samples"
-        return out
 
     def summary(self) -> dict:
         m = self.model

@@ -75,14 +75,14 @@ class _Stop(Exception):
     """Raised by the recording stand-in of api.simulate once it has the call."""
 
 
-def _record_simulate(monkeypatch, target):
+def _record_simulate(monkeypatch, target, name="simulate"):
     calls = []
 
     def fake(model, **kw):
         calls.append(kw)
         raise _Stop
 
-    monkeypatch.setattr(target, "simulate", fake)
+    monkeypatch.setattr(target, name, fake)
     return calls
 
 
@@ -99,14 +99,15 @@ def _record_simulate(monkeypatch, target):
      {"engine": "exudyn", "mesh": "backlash", "t_end": 0.05, "output_step": 5e-6, "h": 5e-6}),
 ])
 def test_run_and_sweep_give_api_simulate_the_same_call(tmp_path, monkeypatch, options, expected):
-    """One vocabulary: the same options mean the same simulation in `run` and in `sweep`."""
+    """One vocabulary: the same options mean the same simulation in `run` (api.simulate) and in `sweep`
+    (api.simulate_signals, the same run without forming q)."""
     import exudyn_drive.api as api
     import exudyn_drive.studies.loadmap as loadmap
 
     run_calls = _record_simulate(monkeypatch, api)
     with pytest.raises(_Stop):
         main(["run", "--t-end", "0.05", "--out", str(tmp_path / "run"), *options])
-    sweep_calls = _record_simulate(monkeypatch, loadmap)
+    sweep_calls = _record_simulate(monkeypatch, loadmap, "simulate_signals")
     assert main(["sweep", "--speed-kmh", "200", "--s0", "0.005", "--t-end", "0.05", "--no-progress",
                  "--out", str(tmp_path / "sweep"), *options]) == 1  # the one case "failed" (stopped)
     assert len(run_calls) == len(sweep_calls) == 1

@@ -51,7 +51,7 @@ def test_results_csv_has_its_header_when_every_case_fails(tmp_path, monkeypatch)
     def broken(*args, **kw):
         raise RuntimeError("injected failure")
 
-    monkeypatch.setattr(loadmap, "simulate", broken)
+    monkeypatch.setattr(loadmap, "simulate_signals", broken)
     out = tmp_path / "sw"
     assert main(["sweep", "--speed-kmh", "120", "200", "--s0", "0.005", "--modes", "20", "--t-end", "0.01",
                  "--no-progress", "--out", str(out)]) == 1

@@ -32,16 +32,53 @@ class Signal:
         return f"{self.name} [{self.unit}]"
 
 
+class ModalCoordinates:
+    """Coordinates q = V y (n x nt) kept as V (n x m) and y (m x nt), q itself not formed.
+
+    A linear functional L @ q (L: k x n or n) is evaluated as (L @ V) @ y, k m (n + nt) operations
+    instead of the n m nt of forming q: what `derived_signals` needs of a condensed run's q, equal
+    to L @ (V @ y) up to rounding. Rows q[i] and q[a:b] are V's rows times y.
+    """
+
+    __array_ufunc__ = None  # ndarray @ ModalCoordinates calls __rmatmul__; no silent conversion to an array
+
+    def __init__(self, V: np.ndarray, y: np.ndarray):
+        if V.ndim != 2 or y.ndim != 2 or V.shape[1] != y.shape[0]:
+            raise ValueError(f"ModalCoordinates: V {V.shape} and y {y.shape} do not multiply")
+        self.V, self.y = V, y
+        self.shape = (V.shape[0], y.shape[1])
+        self.ndim = 2
+
+    def __rmatmul__(self, L) -> np.ndarray:
+        LV = np.asarray(L) @ self.V
+        if LV.ndim == 1:
+            return LV @ self.y
+        # y^T (L V)^T, transposed back: a solver's y is often the transposed view of its states (nt x N rows),
+        # which BLAS reads as it is in this order (measured 0.18 against 0.25 to 0.36 ms for 6 rows, m = 80)
+        return (self.y.T @ np.ascontiguousarray(LV.T)).T
+
+    def __getitem__(self, rows) -> "np.ndarray | ModalCoordinates":
+        if isinstance(rows, tuple):
+            raise TypeError("ModalCoordinates: only rows can be taken (q[i], q[a:b])")
+        V = self.V[rows]
+        return V @ self.y if V.ndim == 1 else ModalCoordinates(V, self.y)
+
+
 def _coupling(model: DriveModel, name: str):
     return next(c for c in model.couplings if c.name == name)
 
 
 def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray,
                     backlash: bool = True) -> list[Signal]:
-    """The Fig. 9-12 quantities and the other outputs of a run, from q, q' (187 x nt)."""
+    """The Fig. 9-12 quantities and the other outputs of a run, from q, q' (187 x nt).
+
+    Every signal is a function of linear functionals of q and q' only: q and q' are multiplied from
+    the left (L @ q) and their rows taken (q[i], q[a:b]), nothing else; so they may also be
+    `ModalCoordinates` (q = V y kept as V and y), which evaluate L @ q as (L @ V) @ y.
+    """
     geom, mesh = model.geometry, model.mesh
     q_st = model.static_state[:, None]
-    zero = np.zeros_like(q)
+    at_rest = np.zeros((q_st.shape[0], 1))  # the velocities of the static state
     out: list[Signal] = []
     delta = mesh.c_G @ q
     delta_dot = mesh.c_G @ qd
@@ -55,7 +92,7 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
     for blk in ("A", "B", "C"):
         c = _coupling(model, f"silent_block_{blk}")
         f_total = c.force(geom, q, qd)[:3]
-        comps = f_total - c.force(geom, q_st, zero[:, :1])[:3]
+        comps = f_total - c.force(geom, q_st, at_rest)[:3]
         if blk == "B":
             for axis, comp in zip("xyz", comps):
                 out.append(Signal(f"silent_block_B_dynamic_force_{axis}", "N", comp,
@@ -76,7 +113,7 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
     for brg in ("B1", "B2"):
         c = _coupling(model, f"bearing_{brg}")
         f_total = c.force(geom, q, qd)
-        f = f_total - c.force(geom, q_st, zero[:, :1])
+        f = f_total - c.force(geom, q_st, at_rest)
         out.append(Signal(f"bearing_{brg}_dynamic_radial_force", "N", np.hypot(f[1], f[2]),
                           f"dynamic radial force of bearing {brg}" + (", Fig. 12" if brg == "B2" else "")))
         out.append(Signal(f"bearing_{brg}_total_radial_force", "N", np.hypot(f_total[1], f_total[2]),

@@ -12,15 +12,18 @@ other exception is a bug and propagates.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sl
 
 from ..analysis.condensation import master_modes
 from ..analysis.divergence import first_energy_growth, growth_message
+from ..analysis.signals import ModalCoordinates, Signal, derived_signals
 from ..drive.model import DriveModel
 from ..errors import DriveInputError
-from ..results import RunResult
+from ..results import RunResult, SignalAccess, outcome
 from .exact import propagate_exact
 from .system import PiecewiseLinearSystem
 from .trajectory import Trajectory
@@ -101,6 +104,71 @@ def energy_check(system: PiecewiseLinearSystem, traj: Trajectory) -> Trajectory:
     return _truncate(traj, k, growth_message(float(traj.t[k]), float(E[k]), float(E[0])))
 
 
+@dataclass(frozen=True, eq=False)
+class SystemRun(SignalAccess):
+    """A matrix-engine run kept in its system's coordinates (modal for a condensed model): q not formed.
+
+    The same run as its `RunResult` (`result()`), with the same signals evaluated on
+    `ModalCoordinates`: equal up to rounding, without forming the n x nt arrays q and q'. For an
+    evaluator that needs signals only (the load map's row); files, summary and the energy balance
+    come from `result()`.
+    """
+
+    model: DriveModel
+    system: PiecewiseLinearSystem
+    traj: Trajectory
+    mesh: str
+    solver_kind: str  # "exact" or "implicit"
+    requested_modes: int | None
+    wall0: float  # time.perf_counter() at the run's start
+
+    engine = "matrix"
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.traj.t
+
+    @property
+    def events(self) -> tuple:
+        return self.traj.events
+
+    @property
+    def solver(self) -> str:
+        return self.traj.solver
+
+    @property
+    def modes(self) -> int | None:
+        return self.requested_modes if self.system.basis is not None else None
+
+    @property
+    def events_located(self) -> str:
+        return ("exactly (root of delta inside the step)" if self.solver_kind == "exact"
+                else "at the solver steps (delta interpolated linearly)")
+
+    @property
+    def complete(self) -> bool:
+        return outcome(self.t, self.traj.complete, self.traj.message)[0]
+
+    @property
+    def message(self) -> str:
+        return outcome(self.t, self.traj.complete, self.traj.message)[1]
+
+    @cached_property
+    def signals(self) -> list[Signal]:
+        V, y, yd = self.system.basis, self.traj.y, self.traj.yd
+        q, qd = (y, yd) if V is None else (ModalCoordinates(V, y), ModalCoordinates(V, yd))
+        return derived_signals(self.model, self.t, q, qd, backlash=self.mesh == "backlash")
+
+    def result(self) -> RunResult:
+        """The run as a `RunResult`: q and q' formed from the system's coordinates."""
+        traj, system = self.traj, self.system
+        q, qd = system.full(traj.y), system.full(traj.yd)
+        return RunResult(model=self.model, engine="matrix", mesh=self.mesh, solver=traj.solver, t=traj.t, q=q, qd=qd,
+                         events=traj.events, modes=self.modes, events_located=self.events_located,
+                         wall_time_s=time.perf_counter() - self.wall0, complete=traj.complete,
+                         message=traj.message, info=dict(traj.info))
+
+
 def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact", modes: int | None = None,
                t_end: float = 0.2, output_step: float = 1e-4, h: float = 1e-5) -> RunResult:
     """Simulate the fault with the matrix engine; output every ``output_step`` [s].
@@ -109,6 +177,14 @@ def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact",
     time step ``h`` [s], output every round(output_step / h) steps); modes: master modes of the
     condensed model (eq. 36-38), None for the full 187 DOF.
     """
+    run = solve_matrix(model, mesh, solver, modes, t_end, output_step, h)
+    return run.result() if isinstance(run, SystemRun) else run
+
+
+def solve_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact", modes: int | None = None,
+                 t_end: float = 0.2, output_step: float = 1e-4, h: float = 1e-5) -> "SystemRun | RunResult":
+    """`run_matrix` up to the coordinates q: its `SystemRun`, or the `RunResult` of a run that did not start
+    or failed numerically (nothing beyond the start state)."""
     if solver not in SOLVERS:
         raise DriveInputError(f"solver = {solver!r}: expected one of {SOLVERS}")
     if not (np.isfinite(t_end) and t_end > 0):
@@ -135,10 +211,5 @@ def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact",
             raise  # sound data: a bug
         return _stopped(model, mesh, name, modes, f"numerical failure of the {solver} solver "
                         f"({type(e).__name__}: {str(e).splitlines()[0][:100]}): {why}", t0)
-    q, qd = system.full(traj.y), system.full(traj.yd)
-    return RunResult(model=model, engine="matrix", mesh=mesh, solver=traj.solver, t=traj.t, q=q, qd=qd,
-                     events=traj.events, modes=modes if system.basis is not None else None,
-                     events_located="exactly (root of delta inside the step)" if solver == "exact"
-                     else "at the solver steps (delta interpolated linearly)",
-                     wall_time_s=time.perf_counter() - t0, complete=traj.complete, message=traj.message,
-                     info=dict(traj.info))
+    return SystemRun(model=model, system=system, traj=traj, mesh=mesh, solver_kind=solver, requested_modes=modes,
+                     wall0=t0)

@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..api import simulate
+from ..api import simulate, simulate_signals
 from ..drive.gear import GAP
 from ..errors import DriveInputError, is_interruption
 from ..files import output_lock, save_figure_atomic
@@ -58,7 +58,7 @@ def _phase_label(phase) -> str:
 
 
 def load_metrics(result, spec: dict) -> dict:
-    """One row of the load map from a `RunResult` (CSV headers with units)."""
+    """One row of the load map from a `RunResult` or a `reference.run.SystemRun` (CSV headers with units)."""
     m = result.model
     t = result.t
     v = m.speed
@@ -88,23 +88,31 @@ def load_metrics(result, spec: dict) -> dict:
     return row
 
 
-def simulate_case(spec: dict):
-    """The `RunResult` of a load case (`cases.case_spec` of kind "load") through `api.simulate`."""
+def simulate_case(spec: dict, formed: bool = True):
+    """The `RunResult` of a load case (`cases.case_spec` of kind "load") through `api.simulate`.
+
+    ``formed=False``: through `api.simulate_signals`, the same run; on the matrix engine its
+    `reference.run.SystemRun` (q and q' not formed), all that `load_metrics` needs.
+    """
     options = {"solver": spec["solver"], "modes": spec["modes"]} if spec["engine"] == "matrix" else {}
     if spec["h"] is not None:  # the integration step of Exudyn or the implicit solver
         options["h"] = spec["h"]
-    result = simulate(model_of(spec), engine=spec["engine"], mesh=spec["mesh"], t_end=spec["t_end"],
-                      output_step=spec["output_step"], **options)
+    result = (simulate if formed else simulate_signals)(model_of(spec), engine=spec["engine"], mesh=spec["mesh"],
+                                                        t_end=spec["t_end"], output_step=spec["output_step"],
+                                                        **options)
     if not result.complete and is_interruption(result.message):  # the sweep's Ctrl-C, not the case's outcome
         raise KeyboardInterrupt(result.message)
     return result
 
 
 def evaluate_load(spec: dict) -> dict:
-    """The sweep's evaluator of a load case: simulate it, return its row (`load_metrics`)."""
+    """The sweep's evaluator of a load case: simulate it, return its row (`load_metrics`).
+
+    The run through `api.simulate_signals` (q not formed on the matrix engine): the row of its
+    `RunResult` up to rounding (tests/test_loadmap_fast_rows.py)."""
     if spec.get("kind") != "load":
         raise DriveInputError(f"case kind {spec.get('kind')!r}: the load evaluator computes 'load' cases")
-    return load_metrics(simulate_case(spec), spec)
+    return load_metrics(simulate_case(spec, formed=False), spec)
 
 
 def evaluate_load_unshared(spec: dict) -> dict:
