@@ -260,14 +260,19 @@ class ExactPropagator:
         """
         Rd, RH = self.flow(r).scan_rows(self.window_level[r], self.h, self.ell, self.ell_dot)
         d = Rd[:M + 1] @ Z
+        # (np.count_nonzero for "any": a third of the time of ndarray.any on these short arrays, and most
+        # windows have nothing marked)
         if self.system.backlash:
             u = self.system.u_G
-            bad = outside(r, d[1:], u) | outside(r, RH[:7 * M] @ Z, u).reshape(M, 7).any(axis=1)
+            at_points, inside = outside(r, d[1:], u), outside(r, RH[:7 * M] @ Z, u)
+            bad = (at_points | inside.reshape(M, 7).any(axis=1)
+                   if np.count_nonzero(at_points) or np.count_nonzero(inside) else None)
         else:
             bad = ~np.isfinite(d[1:])
-        first = int(np.argmax(bad)) + 1 if bad.any() else 0
+            bad = bad if np.count_nonzero(bad) else None
+        first = 0 if bad is None else int(np.argmax(bad)) + 1
         big = np.abs(d[1:first or None]) > self.divergence_limit
-        if big.any():
+        if np.count_nonzero(big):
             j = int(np.argmax(big)) + 1
             return j, "diverged", float(abs(d[j]))
         if not first:
@@ -317,10 +322,11 @@ class ExactPropagator:
             counts = np.array([w[0] for w in group])
             starts = np.array([w[1] for w in group])
             PT = self._physical_step(key).T
+            states = out[starts]  # the windows' states at step j - 1, longest windows first
             for j in range(1, int(counts[0])):
                 m = int(np.searchsorted(-counts, -j, side="left"))  # the windows with count > j
-                rows = starts[:m] + j
-                out[rows] = out[rows - 1] @ PT
+                states = states[:m] @ PT
+                out[starts[:m] + j] = states
         return out
 
     # ---- public ----
