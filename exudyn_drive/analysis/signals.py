@@ -53,9 +53,10 @@ class ModalCoordinates:
         LV = np.asarray(L) @ self.V
         if LV.ndim == 1:
             return LV @ self.y
-        # y^T (L V)^T, transposed back: a solver's y is often the transposed view of its states (nt x N rows),
-        # which BLAS reads as it is in this order (measured 0.18 against 0.25 to 0.36 ms for 6 rows, m = 80)
-        return (self.y.T @ np.ascontiguousarray(LV.T)).T
+        # y^T (L V)^T, transposed back into rows: a solver's y is often the transposed view of its states
+        # (nt x N rows), which BLAS reads as it is in this order; the rows contiguous, as L @ q would give them,
+        # for the signals' arithmetic (measured: the derived signals in 5.5 against 6.7 ms with (L V) @ y, m = 80)
+        return np.ascontiguousarray((self.y.T @ np.ascontiguousarray(LV.T)).T)
 
     def __getitem__(self, rows) -> "np.ndarray | ModalCoordinates":
         if isinstance(rows, tuple):
