@@ -35,7 +35,8 @@ def sweep_throughput(n_cases: int, workers: int, modes: int | None = 80, t_end: 
     pool first. Files go to a temporary folder that is removed. ``details=True`` returns a dict
     (cases_per_s, wall_s, n_cases, workers, mean case time, the worker processes that computed
     the cases) instead of the number. ``shared=False``: every case set up from scratch
-    (`loadmap.evaluate_load_unshared`), as sweeps did before the set-up was shared (`shared`).
+    (`loadmap.evaluate_load_unshared`), as sweeps did before the set-up was shared (`shared`); the row
+    comes from the run in modal coordinates either way (`api.simulate_signals`).
     """
     if n_cases < 1:
         raise DriveInputError(f"n_cases = {n_cases}: expected a positive number of cases")
