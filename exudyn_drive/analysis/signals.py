@@ -33,11 +33,15 @@ class Signal:
 
 
 class ModalCoordinates:
-    """Coordinates q = V y (n x nt) kept as V (n x m) and y (m x nt), q itself not formed.
+    """Coordinates q = V y (n x nt) kept as V (n x m) and y (m x nt): only the rows of q that are read are formed.
 
-    A linear functional L @ q (L: k x n or n) is evaluated as (L @ V) @ y, k m (n + nt) operations
-    instead of the n m nt of forming q: what `derived_signals` needs of a condensed run's q, equal
-    to L @ (V @ y) up to rounding. Rows q[i] and q[a:b] are V's rows times y.
+    A linear functional L @ q (L: k x n or n) is evaluated on the coordinates it reads, the
+    columns S where L is not zero: L[:, S] @ q[S], with q[S] = V[S] @ y formed once per row and
+    kept. `derived_signals` reads 45 of the 187 rows of a condensed run's q and 69 of q'. The
+    values are those of L @ (V @ y) up to the order of the sums: about 1e-12 of a signal's peak,
+    up to 7e-11 where a functional cancels large coordinates (the torsion of a drive that diverged
+    to |delta| = 1000 u_G). (L @ V) @ y, 1.5 to 2 ms faster a case, differed up to 4e-10 there.
+    Rows q[i], q[a:b] are arrays.
     """
 
     __array_ufunc__ = None  # ndarray @ ModalCoordinates calls __rmatmul__; no silent conversion to an array
@@ -45,24 +49,32 @@ class ModalCoordinates:
     def __init__(self, V: np.ndarray, y: np.ndarray):
         if V.ndim != 2 or y.ndim != 2 or V.shape[1] != y.shape[0]:
             raise ValueError(f"ModalCoordinates: V {V.shape} and y {y.shape} do not multiply")
-        self.V, self.y = V, y
+        self.V, self.y = V, np.ascontiguousarray(y)  # (a solver's y is often a view across its states)
         self.shape = (V.shape[0], y.shape[1])
         self.ndim = 2
+        self._rows: dict[int, np.ndarray] = {}
+
+    def rows(self, index) -> np.ndarray:
+        """q[index] (k x nt) for the row numbers ``index``; the rows not formed yet are formed together."""
+        missing = [int(i) for i in index if int(i) not in self._rows]
+        if missing:
+            self._rows.update(zip(missing, self.V[missing] @ self.y))
+        if not len(index):
+            return np.empty((0, self.shape[1]))
+        return np.array([self._rows[int(i)] for i in index])
 
     def __rmatmul__(self, L) -> np.ndarray:
-        LV = np.asarray(L) @ self.V
-        if LV.ndim == 1:
-            return LV @ self.y
-        # y^T (L V)^T, transposed back into rows: a solver's y is often the transposed view of its states
-        # (nt x N rows), which BLAS reads as it is in this order; the rows contiguous, as L @ q would give them,
-        # for the signals' arithmetic (measured: the derived signals in 5.5 against 6.7 ms with (L V) @ y, m = 80)
-        return np.ascontiguousarray((self.y.T @ np.ascontiguousarray(LV.T)).T)
+        L = np.asarray(L)
+        L2 = L.reshape(1, -1) if L.ndim == 1 else L
+        S = np.flatnonzero(np.any(L2 != 0.0, axis=0))
+        out = L2[:, S] @ self.rows(S)
+        return out[0] if L.ndim == 1 else out
 
-    def __getitem__(self, rows) -> "np.ndarray | ModalCoordinates":
+    def __getitem__(self, rows) -> np.ndarray:
         if isinstance(rows, tuple):
             raise TypeError("ModalCoordinates: only rows can be taken (q[i], q[a:b])")
-        V = self.V[rows]
-        return V @ self.y if V.ndim == 1 else ModalCoordinates(V, self.y)
+        index = np.arange(self.shape[0])[rows]
+        return self.rows(np.atleast_1d(index))[0] if np.ndim(index) == 0 else self.rows(index)
 
 
 def _coupling(model: DriveModel, name: str):
