@@ -65,3 +65,13 @@ def test_spins_start_at_rolling_and_follow_the_fault(model, run):
     assert run.signal("creepage_28").values[0] == pytest.approx(model.s0, rel=1e-9)
     assert np.ptp(rotor) > 1e-3 * rotor[0]  # the short-circuit torque jerks the rotor
     assert run.signal("rotor_speed").unit == "rad/s"
+
+
+def test_each_signal_computed_alone_is_that_signal_among_all(model, run):
+    """derived_signals(names=...) computes only what the named signals need: the same values, bit for bit."""
+    every = derived_signals(model, run.t, run.q, run.qd)
+    assert len({s.name for s in every}) == len(every) == 25
+    for s in every:
+        alone, = derived_signals(model, run.t, run.q, run.qd, names=(s.name,))
+        assert alone.name == s.name and alone.unit == s.unit and np.array_equal(alone.values, s.values), s.name
+    assert derived_signals(model, run.t, run.q, run.qd, names=("no_such_signal",)) == []

@@ -40,8 +40,8 @@ class ModalCoordinates:
     kept. `derived_signals` reads 45 of the 187 rows of a condensed run's q and 69 of q'. The
     values are those of L @ (V @ y) up to the order of the sums: about 1e-12 of a signal's peak,
     up to 7e-11 where a functional cancels large coordinates (the torsion of a drive that diverged
-    to |delta| = 1000 u_G). (L @ V) @ y, 1.5 to 2 ms faster a case, differed up to 4e-10 there.
-    Rows q[i], q[a:b] are arrays.
+    to |delta| = 1000 u_G); (L @ V) @ y, about as fast, differed by up to 4e-10 there. Rows q[i],
+    q[a:b] are arrays.
     """
 
     __array_ufunc__ = None  # ndarray @ ModalCoordinates calls __rmatmul__; no silent conversion to an array
@@ -49,7 +49,7 @@ class ModalCoordinates:
     def __init__(self, V: np.ndarray, y: np.ndarray):
         if V.ndim != 2 or y.ndim != 2 or V.shape[1] != y.shape[0]:
             raise ValueError(f"ModalCoordinates: V {V.shape} and y {y.shape} do not multiply")
-        self.V, self.y = V, np.ascontiguousarray(y)  # (a solver's y is often a view across its states)
+        self.V, self.y = V, y
         self.shape = (V.shape[0], y.shape[1])
         self.ndim = 2
         self._rows: dict[int, np.ndarray] = {}
@@ -82,27 +82,36 @@ def _coupling(model: DriveModel, name: str):
 
 
 def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray,
-                    backlash: bool = True) -> list[Signal]:
+                    backlash: bool = True, names=None) -> list[Signal]:
     """The Fig. 9-12 quantities and the other outputs of a run, from q, q' (187 x nt).
 
     Every signal is a function of linear functionals of q and q' only: q and q' are multiplied from
     the left (L @ q) and their rows taken (q[i], q[a:b]), nothing else; so they may also be
-    `ModalCoordinates` (q = V y kept as V and y), which evaluate L @ q as (L @ V) @ y.
+    `ModalCoordinates` (q = V y kept as V and y, only the rows read formed). ``names``: only the
+    signals of these names (None: all), computed with what they need only.
     """
+
+    def wanted(*group: str) -> bool:
+        return names is None or any(n in names for n in group)
+
     geom, mesh = model.geometry, model.mesh
     q_st = model.static_state[:, None]
     at_rest = np.zeros((q_st.shape[0], 1))  # the velocities of the static state
     out: list[Signal] = []
-    delta = mesh.c_G @ q
-    delta_dot = mesh.c_G @ qd
-    F = mesh.force(delta, delta_dot, backlash=backlash)
-    out.append(Signal("gear_mesh_force", "N", F, "mesh force F(delta) + b_G delta' (eq. 28), Fig. 9"))
-    out.append(Signal("mesh_deformation", "m", delta, "delta = c_G^T q, > 0 in traction contact"))
-    regime = mesh.regime(delta) if backlash else np.full(delta.shape, CONTACT)
-    out.append(Signal("mesh_regime", "-", regime.astype(float),
-                      f"{CONTACT} contact, {GAP} gap, {BACK_FLANK} back flank"))
+    if wanted("gear_mesh_force", "mesh_deformation", "mesh_regime"):
+        delta = mesh.c_G @ q
+        delta_dot = mesh.c_G @ qd
+        F = mesh.force(delta, delta_dot, backlash=backlash)
+        out.append(Signal("gear_mesh_force", "N", F, "mesh force F(delta) + b_G delta' (eq. 28), Fig. 9"))
+        out.append(Signal("mesh_deformation", "m", delta, "delta = c_G^T q, > 0 in traction contact"))
+        regime = mesh.regime(delta) if backlash else np.full(delta.shape, CONTACT)
+        out.append(Signal("mesh_regime", "-", regime.astype(float),
+                          f"{CONTACT} contact, {GAP} gap, {BACK_FLANK} back flank"))
     # silent blocks: force on the stator's support, stator frame components; dynamic = minus the static state
     for blk in ("A", "B", "C"):
+        if not wanted(*(f"silent_block_B_dynamic_force_{axis}" for axis in "xyz" if blk == "B"),
+                      f"silent_block_{blk}_dynamic_force", f"silent_block_{blk}_total_force"):
+            continue
         c = _coupling(model, f"silent_block_{blk}")
         f_total = c.force(geom, q, qd)[:3]
         comps = f_total - c.force(geom, q_st, at_rest)[:3]
@@ -115,15 +124,18 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
                           + (", Fig. 10" if blk == "B" else "")))
         out.append(Signal(f"silent_block_{blk}_total_force", "N", np.linalg.norm(f_total, axis=0),
                           f"magnitude of the total force of silent block {blk} (static share included)"))
-    bars = _coupling(model, "bars_17_6")
-    d_torsion = bars.deformation_matrix(geom)[3]
-    tors_total = d_torsion @ q
-    tors0 = d_torsion @ model.static_state
-    out.append(Signal("ring_17_packet_dynamic_torsion", "rad", tors_total - tors0,
-                      "dynamic torsion phi_17 - phi_6 of the copper bars, Fig. 11"))
-    out.append(Signal("ring_17_packet_total_torsion", "rad", tors_total,
-                      "total torsion phi_17 - phi_6 of the copper bars (static share included)"))
+    if wanted("ring_17_packet_dynamic_torsion", "ring_17_packet_total_torsion"):
+        bars = _coupling(model, "bars_17_6")
+        d_torsion = bars.deformation_matrix(geom)[3]
+        tors_total = d_torsion @ q
+        tors0 = d_torsion @ model.static_state
+        out.append(Signal("ring_17_packet_dynamic_torsion", "rad", tors_total - tors0,
+                          "dynamic torsion phi_17 - phi_6 of the copper bars, Fig. 11"))
+        out.append(Signal("ring_17_packet_total_torsion", "rad", tors_total,
+                          "total torsion phi_17 - phi_6 of the copper bars (static share included)"))
     for brg in ("B1", "B2"):
+        if not wanted(f"bearing_{brg}_dynamic_radial_force", f"bearing_{brg}_total_radial_force"):
+            continue
         c = _coupling(model, f"bearing_{brg}")
         f_total = c.force(geom, q, qd)
         f = f_total - c.force(geom, q_st, at_rest)
@@ -132,24 +144,29 @@ def derived_signals(model: DriveModel, t: np.ndarray, q: np.ndarray, qd: np.ndar
         out.append(Signal(f"bearing_{brg}_total_radial_force", "N", np.hypot(f_total[1], f_total[2]),
                           f"total radial force of bearing {brg} (static share included)"))
     for name in ("disc_clutch", "claw_clutch"):
-        c = _coupling(model, name)
-        out.append(Signal(f"{name}_torque", "N m", c.force(geom, q, qd)[3],
-                          f"torque transmitted by the {name.replace('_', ' ')}"))
+        if wanted(f"{name}_torque"):
+            c = _coupling(model, name)
+            out.append(Signal(f"{name}_torque", "N m", c.force(geom, q, qd)[3],
+                              f"torque transmitted by the {name.replace('_', ' ')}"))
     for ct in model.contacts:
-        s = dofs.node_start(ct.node)
-        out.append(Signal(f"creepage_{ct.node}", "-", ct.creepage(qd[s:s + 6]),
-                          f"longitudinal creepage of wheel {ct.node}, eq. (19)"))
-    out.append(Signal("motor_torque", "N m", model.torque(t), "air-gap torque M(t), eq. (33)-(34)"))
+        if wanted(f"creepage_{ct.node}"):
+            s = dofs.node_start(ct.node)
+            out.append(Signal(f"creepage_{ct.node}", "-", ct.creepage(qd[s:s + 6]),
+                              f"longitudinal creepage of wheel {ct.node}, eq. (19)"))
+    if wanted("motor_torque"):
+        out.append(Signal("motor_torque", "N m", model.torque(t), "air-gap torque M(t), eq. (33)-(34)"))
     # steady rolling at the creepage s0 of eq. (19): the wheels turn at v (1 + s0) / r, the rotor r_G / r_P faster
     omega_R, omega_W = (w * (1.0 + model.s0) for w in operating_spins(model.params))
     for name, nodes, nominal in (("rotor_speed", dofs.BLOCKS[0].nodes, omega_R),
                                  ("wheelset_speed", dofs.WHEELSET_NODES, omega_W)):
+        if not wanted(name):
+            continue
         e = spin_mode(nodes)
         J = e @ model.M @ e
         out.append(Signal(name, "rad/s", nominal + (e @ model.M @ qd) / J,
                           f"absolute spin: the rolling value {nominal:.4g} rad/s plus the angular-momentum-weighted "
                           "mean of the nodes' spin deviations"))
-    return out
+    return out if names is None else [s for s in out if s.name in names]
 
 
 def spin_mode(nodes) -> np.ndarray:

@@ -154,10 +154,23 @@ class SystemRun(SignalAccess):
         return outcome(self.t, self.traj.complete, self.traj.message)[1]
 
     @cached_property
-    def signals(self) -> list[Signal]:
+    def coordinates(self) -> tuple:
+        """q and q': `ModalCoordinates` of a condensed run (their rows formed as the signals read them)."""
         V, y, yd = self.system.basis, self.traj.y, self.traj.yd
-        q, qd = (y, yd) if V is None else (ModalCoordinates(V, y), ModalCoordinates(V, yd))
-        return derived_signals(self.model, self.t, q, qd, backlash=self.mesh == "backlash")
+        return (y, yd) if V is None else (ModalCoordinates(V, y), ModalCoordinates(V, yd))
+
+    @cached_property
+    def signals(self) -> list[Signal]:
+        return derived_signals(self.model, self.t, *self.coordinates, backlash=self.mesh == "backlash")
+
+    def signal(self, name: str) -> Signal:
+        """The signal ``name``, computed alone (only the rows of q it reads) unless all signals are there."""
+        if "signals" not in self.__dict__:
+            found = derived_signals(self.model, self.t, *self.coordinates, backlash=self.mesh == "backlash",
+                                    names=(name,))
+            if found:
+                return found[0]
+        return super().signal(name)
 
     def result(self) -> RunResult:
         """The run as a `RunResult`: q and q' formed from the system's coordinates."""
