@@ -313,14 +313,17 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head & co.
         return 0
     except KeyboardInterrupt:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # first thing: a further SIGINT must not kill the exit
-        if args.debug:
-            raise
-        print("exudyn-drive: interrupted; files already in place are complete, nothing half-written was left",
-              file=sys.stderr)
-        if argv is None:  # the program itself: leave with 130 now
-            _exit_now(130)
-        return 130
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # first thing: a further SIGINT must not kill the exit
+        try:
+            if args.debug:
+                raise
+            print("exudyn-drive: interrupted; files already in place are complete, nothing half-written was left",
+                  file=sys.stderr)
+            if argv is None:  # the program itself: leave with 130 now
+                _exit_now(130)
+            return 130
+        finally:  # called in-process (argv given: scripts, tests): the caller's Ctrl-C works again
+            signal.signal(signal.SIGINT, previous)
     except DriveInputError as e:
         if args.debug:
             raise

@@ -198,6 +198,8 @@ def test_ctrl_c_during_the_solve_ends_it_after_the_step_and_keeps_what_was_compu
 
         drive.mbs.AddSensor(eii.SensorUserFunction(sensorUserFunction=ctrl_c, storeInternal=True))
 
+    before = signal.getsignal(signal.SIGINT)
+    assert before is signal.default_int_handler, f"SIGINT handler before the test: {before!r} (left by another test?)"
     r = run_exudyn(model, t_end=0.01, before_solve=hook)
     assert sent and not r.complete and "the solve ended after the step it was in" in r.message
     assert sent[0] - 1e-4 <= r.t[-1] <= sent[0] + 1e-4 and r.q.shape[1] == r.t.size  # stopped within a sample

@@ -181,7 +181,10 @@ def test_a_ctrl_c_ending_an_exudyn_case_stops_the_sweep_and_stores_no_case(tmp_p
 
     monkeypatch.setattr(solve, "_solve", solve_then_ctrl_c)
     out = tmp_path / "sw"
+    before = signal.getsignal(signal.SIGINT)
+    assert before is signal.default_int_handler, f"SIGINT handler before the test: {before!r} (left by another test?)"
     status = main(["sweep", "--engine", "exudyn", "--modes", "full", "--speed-kmh", "200", "--s0", "0.005",
                    "--t-end", "0.2", "--rate", "1000", "--no-progress", "--out", str(out)])
     assert timers and status == 130 and "interrupted" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGINT) is before  # main() called in-process gives the handler back
     assert not _case_files(out)
