@@ -1,6 +1,8 @@
 """Shared by the reliability tests: one complete result with figures, computed once per session; waiting for
-a moment of a running process."""
+a moment of a running process; SIGINT as in an interactive process."""
+import signal
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -29,3 +31,20 @@ def wait_for(condition, proc, what: str, timeout: float = 180.0) -> None:
         if time.monotonic() > deadline:
             pytest.fail(f"{what}: not within {timeout:g} s")
         time.sleep(0.002)
+
+
+@contextmanager
+def interactive_sigint():
+    """SIGINT handled as in an interactive process (Python's default handler) inside the block. A process
+    started in the background by a non-interactive shell (``cmd &``) inherits SIGINT ignored, and Python then
+    keeps it ignored: a Ctrl-C test would test nothing."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def sigint_default_in_child() -> None:
+    """``preexec_fn`` of a child process that receives SIGINT: the default disposition, whatever ours is."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

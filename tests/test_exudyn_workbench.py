@@ -10,6 +10,7 @@ from exudyn_drive.drive import dofs  # noqa: E402
 from exudyn_drive.errors import DriveInputError  # noqa: E402
 from exudyn_drive.multibody import add_drive, build_exudyn  # noqa: E402
 from exudyn_drive.multibody.solve import run_exudyn  # noqa: E402
+from reliability_helpers import interactive_sigint  # noqa: E402
 
 T = 0.02  # s: the fault's first two torque periods, the mesh opens at 3.7 ms and hammers
 
@@ -198,10 +199,9 @@ def test_ctrl_c_during_the_solve_ends_it_after_the_step_and_keeps_what_was_compu
 
         drive.mbs.AddSensor(eii.SensorUserFunction(sensorUserFunction=ctrl_c, storeInternal=True))
 
-    before = signal.getsignal(signal.SIGINT)
-    assert before is signal.default_int_handler, f"SIGINT handler before the test: {before!r} (left by another test?)"
-    r = run_exudyn(model, t_end=0.01, before_solve=hook)
+    with interactive_sigint():
+        r = run_exudyn(model, t_end=0.01, before_solve=hook)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert sent and not r.complete and "the solve ended after the step it was in" in r.message
     assert sent[0] - 1e-4 <= r.t[-1] <= sent[0] + 1e-4 and r.q.shape[1] == r.t.size  # stopped within a sample
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert not r.drive.mbs.GetRenderEngineStopFlag()

@@ -15,6 +15,7 @@ from exudyn_drive.studies.cases import Case, SweepConfig, case_id, case_spec
 from exudyn_drive.studies.loadmap import evaluate_load
 from exudyn_drive.studies.store import read_csv
 from exudyn_drive.studies.sweep import run_sweep
+from reliability_helpers import interactive_sigint
 
 DIVERGING = ["sweep", "--modes", "20", "--speed-kmh", "200", "--s0", "0.05", "--t-end", "3", "--rate", "1000",
              "--no-progress"]
@@ -181,10 +182,9 @@ def test_a_ctrl_c_ending_an_exudyn_case_stops_the_sweep_and_stores_no_case(tmp_p
 
     monkeypatch.setattr(solve, "_solve", solve_then_ctrl_c)
     out = tmp_path / "sw"
-    before = signal.getsignal(signal.SIGINT)
-    assert before is signal.default_int_handler, f"SIGINT handler before the test: {before!r} (left by another test?)"
-    status = main(["sweep", "--engine", "exudyn", "--modes", "full", "--speed-kmh", "200", "--s0", "0.005",
-                   "--t-end", "0.2", "--rate", "1000", "--no-progress", "--out", str(out)])
+    with interactive_sigint():
+        status = main(["sweep", "--engine", "exudyn", "--modes", "full", "--speed-kmh", "200", "--s0", "0.005",
+                       "--t-end", "0.2", "--rate", "1000", "--no-progress", "--out", str(out)])
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main() in-process gives it back
     assert timers and status == 130 and "interrupted" in capsys.readouterr().err
-    assert signal.getsignal(signal.SIGINT) is before  # main() called in-process gives the handler back
     assert not _case_files(out)

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from reliability_helpers import wait_for
+from reliability_helpers import sigint_default_in_child, wait_for
 
 from exudyn_drive.cli import main
 from exudyn_drive.drive.excitation import ShortCircuitTorque
@@ -160,7 +160,8 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
     (status 1, an incomplete run); either outcome is checked in full."""
     out = tmp_path / "int"
     p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.2", "--no-figures",
-                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=sigint_default_in_child)
     line = p.stdout.readline()  # printed just before the simulation starts
     assert line.startswith("running the short circuit"), line + p.stderr.read()
     time.sleep(delay)
