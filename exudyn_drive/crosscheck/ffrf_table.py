@@ -67,20 +67,26 @@ def comparison_table(model: DriveModel, ffrf: RunResult, t_end: float, h: float,
                      **kw) -> tuple[dict, dict]:
     """(c): the comparisons and the decomposition rows; returns (table, runs)."""
     bodies = ffrf.drive.bodies
+    exact_runs: dict[int, tuple[DriveModel, RunResult]] = {}
+
+    def matrix(m: DriveModel) -> RunResult:
+        """The exact full-model run of ``m``, once per drive (`with_switches` returns the drive itself when the
+        data already have the switch: the wheel coupling is on in the default data, off in paper_like)."""
+        if id(m) not in exact_runs:
+            exact_runs[id(m)] = (m, simulate(m, "matrix", "backlash", t_end, output_step, solver="exact"))
+        return exact_runs[id(m)][1]
+
     runs = {
         "ffrf_nonlinear_creep": run_ffrf(model, t_end=t_end, h=h, output_step=output_step, creep="nonlinear", **kw),
-        "matrix_gyro": simulate(model, "matrix", "backlash", t_end, output_step, solver="exact"),
-        "matrix_no_gyro": simulate(model.with_switches(gyroscopic=False), "matrix", "backlash", t_end,
-                                   output_step, solver="exact"),
+        "matrix_gyro": matrix(model),
+        "matrix_no_gyro": matrix(model.with_switches(gyroscopic=False)),
         "matrix_reduced": _matrix_run(model, PiecewiseLinearSystem.from_model(model, "backlash").condensed(
             ritz_basis(model, bodies)), t_end, output_step, "FFRF modes"),
         "matrix_reduced_corrected": _matrix_run(model, comparison_system(model, "backlash", bodies), t_end,
                                                 output_step, "FFRF modes, wheel coupling, rolling spins"),
         "exudyn_nonlinear_creep": simulate(model, "exudyn", "backlash", t_end, output_step, h=h, creep="nonlinear"),
-        "matrix_wheel_coupling": _matrix_run(model, comparison_system(model, "backlash", None, True, False), t_end,
-                                             output_step, "wheel coupling"),
-        "matrix_paper_mass": simulate(model.with_switches(gearbox_wheel_coupling=False), "matrix", "backlash",
-                                      t_end, output_step, solver="exact"),
+        "matrix_wheel_coupling": matrix(model.with_switches(gearbox_wheel_coupling=True)),
+        "matrix_paper_mass": matrix(model.with_switches(gearbox_wheel_coupling=False)),
         "matrix_rolling_spins": _matrix_run(model, comparison_system(model, "backlash", None, False, True), t_end,
                                             output_step, "rolling spins"),
     }
