@@ -57,7 +57,7 @@ def main() -> None:
         h = kw.pop("h", 1e-5)
         tol = kw.pop("tol", 1e-8)
         t0 = time.perf_counter()
-        r = run_ffrf(model, t_end=T, h=h, output_step=1e-4, settle_s=0.0,
+        r = run_ffrf(model, t_end=T, h=h, output_step=1e-4,
                      simulation_settings={"timeIntegration.newton.relativeTolerance": tol}, **kw)
         steps = round(T / h)
         row = {"h": h, "tol": tol, "solve_s": r.info["solve_s"], "build_s": r.info["build_s"],

@@ -3,8 +3,8 @@
     PYTHONPATH=. python validation/ffrf_validation.py [--parts abcd] [--t-end 0.02] [--out out/ffrf_validation]
 
 The same as ``exudyn-drive validate --bodies ffrf`` with a choice of parts, so that the slow parts can
-run in separate processes (each FFRF run settles for 0.04 s before its t = 0; a run of 0.02 s costs
-about 2-4 minutes on one core). Writes report.md, report.json and figures/ to --out:
+run in separate processes (each FFRF run starts from the relative equilibrium of steady rolling, a few
+seconds; a run of 0.02 s costs about 0.5-1 minute on one core). Writes report.md, report.json and figures/ to --out:
 
 * figures/b_small_fault.png: (b) the small fault, scaled back, against the matrix model on the FFRF modes;
 * figures/c_<signal>.png: (c) the full short circuit, FFRF against the linear models, the four paper signals;

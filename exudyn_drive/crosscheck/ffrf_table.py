@@ -169,7 +169,7 @@ def table_markdown(report: dict) -> list[str]:
     lines = []
     if "steady" in report:
         s = report["steady"]
-        lines += ["", "## Steady rolling", "", f"settling: {s['settle']}", f"spins [rad/s]: {s['spins']}",
+        lines += ["", "## Steady rolling", "", f"start: {s['start']}", f"spins [rad/s]: {s['spins']}",
                   f"component modes: {s['modes']}; Newton iterations per step: {s['newton_per_step']:.2f}"]
     if "comparison" in report:
         lines += ["", "## (c) The full short circuit: finite rotations against the linear models", "",

@@ -27,7 +27,6 @@ from ..analysis.signals import derived_signals
 from ..drive.model import DriveModel
 from ..files import write_atomic
 from ..multibody.ffrf.run import run_ffrf
-from ..multibody.ffrf.system import SETTLE_DEFAULT
 from ..plots import PAPER_FIGURES
 from ..reference.exact import propagate_exact
 from .ffrf_reference import comparison_system
@@ -44,6 +43,13 @@ VARIATION = 0.05  # amplitude of k_G(theta) for (d): a few per cent for a helica
 def _check(quantity: str, value: float, tol: float, gates: bool = True, **extra) -> dict:
     return {"quantity": quantity, "max_rel_diff": float(value), "tolerance": float(tol),
             "pass": bool(np.isfinite(value) and value <= tol), "gates": gates, **extra}
+
+
+def _start_summary(start: dict) -> dict:
+    """What the report says of the start: the static solve and the relative equilibrium, without histories."""
+    keep = ("iterations", "jacobians", "acceleration_residual_start", "acceleration_residual", "algebraic_residual",
+            "rolling_accelerations_max", "spin_states_rad_s", "seconds")
+    return {"static_converged": start.get("static", {}).get("converged"), **{k: start[k] for k in keep if k in start}}
 
 
 def dynamic_signals(model: DriveModel, t, dq, dqd) -> dict[str, np.ndarray]:
@@ -105,18 +111,18 @@ def check_small(model: DriveModel, t_end: float, h: float, output_step: float, s
 
 
 def validate_ffrf(model: DriveModel, out_dir: str | Path | None = None, t_end: float = 0.2, h: float = 1e-5,
-                  output_step: float = 1e-4, parts: str = "abcd", settle_s: float = SETTLE_DEFAULT,
+                  output_step: float = 1e-4, parts: str = "abcd",
                   ffrf_modes=None, variation: float = VARIATION) -> dict:
     """Checks (a), (b), measurements (c), (d); write report.md, report.json and figures to out_dir if given."""
     wall0 = time.perf_counter()
-    kw = {"settle_s": settle_s, "ffrf_modes": ffrf_modes}
+    kw = {"ffrf_modes": ffrf_modes}
     checks, report = [], {"parameters": model.params.meta.name, "h": h, "t_end": t_end,
                           "operating_point": {"s0": model.s0, "speed_kmh": model.speed * 3.6}}
     steady = None
     if "a" in parts or "b" in parts:
         c, steady = check_steady(model, t_end, h, output_step, **kw)
         checks += c if "a" in parts else []
-        report["steady"] = {"settle": steady.info["ffrf"]["settle"], "spins": steady.info["ffrf"]["spins_rad_s"],
+        report["steady"] = {"start": _start_summary(steady.info["ffrf"]["start"]), "spins": steady.info["ffrf"]["spins_rad_s"],
                             "modes": steady.info["ffrf"]["modes"], "solve_s": steady.info["solve_s"],
                             "newton_per_step": steady.info.get("newtonStepsCount", 0) / max(1, round(t_end / h))}
     if "b" in parts:

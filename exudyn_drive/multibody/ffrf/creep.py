@@ -31,7 +31,7 @@ class WheelCreep:
         self.spin = 0.0 if static else rolling_spin(contact)
         self.f_static = [float(v) for v in contact.applied_static_load]
         self.B = contact.B_bar
-        self.boost = 1.0  # extra damping B_bar (boost - 1) while settling (zero in steady rolling)
+        self.boost = 1.0  # creep damping factor (the static build's relaxation)
 
     def deviation_velocities(self, A, v, w) -> np.ndarray:
         """[u', v', w', phi' - Omega_W, theta', psi'] of the wheel (node frame S = global)."""

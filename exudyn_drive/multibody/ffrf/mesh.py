@@ -95,7 +95,7 @@ class GeometricMesh:
         self.backlash = bool(backlash)
         self.unwrap16 = Unwrapper(0.0)
         self.unwrap19 = Unwrapper(0.0)
-        self.damping_boost = 1.0  # mesh damping factor while settling (no mesh rate in steady rolling)
+        self.damping_boost = 1.0  # mesh damping factor of the static relaxation (static build)
 
     def stiffness(self, phi_16: float) -> float:
         """k_G(phi_16): the mesh stiffness at the pinion's angle relative to the gearbox."""

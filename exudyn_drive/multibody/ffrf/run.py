@@ -1,4 +1,4 @@
-"""Run the short circuit on the finite-rotation drive: build, settle, sensors, solve, `RunResult`.
+"""Run the short circuit on the finite-rotation drive: build in steady rolling, sensors, solve, `RunResult`.
 
 Solver: implicit generalized-alpha with spectral radius 0.9 (1.0, no numerical dissipation, is
 unstable on spinning FFRF bodies), modified Newton with the Jacobian kept while it converges, a
@@ -18,7 +18,6 @@ import numpy as np
 from ...drive.gear import CONTACT, GAP, MeshEvent, mesh_regime
 from ...drive.model import DriveModel
 from ...drive.ops import SCALAR
-from ...errors import DriveInputError
 from ...results import RunResult
 from ..options import BuildOptions
 from ..settings import default_settings
@@ -26,7 +25,7 @@ from ..solve_steps import _check_run, _solve, assemble_for_solve, keep_what_hold
 from .options import SPECTRAL_RADIUS
 from .solver_settings import settings
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals, recorded_states, speed_signals
-from .system import SETTLE_DEFAULT, build_ffrf
+from .system import build_ffrf
 
 SOLVER_NAME = "exudyn-generalized-alpha (FFRF, finite rotations)"
 
@@ -52,22 +51,20 @@ def events_from_record(rec: np.ndarray, u_G: float) -> list[MeshEvent]:
 
 
 def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: float = 1e-5,
-             output_step: float = 1e-4, creep: str = "linear", ffrf_modes=None, settle_s: float = SETTLE_DEFAULT,
+             output_step: float = 1e-4, creep: str = "linear", ffrf_modes=None,
              fault: bool = True, torque_scale: float = 1.0, spectral_radius: float = SPECTRAL_RADIUS,
              q0: np.ndarray | None = None, before_solve: Callable | None = None, simulation_settings=None,
              verbose: bool = False, exudyn_sensor_dir: str | Path | None = None, solution_file=None,
              graphics: bool | float = False, load_jacobians: bool = True) -> RunResult:
-    """The fault on the finite-rotation drive (``bodies="ffrf"``): steady rolling, settled, then the torque
+    """The fault on the finite-rotation drive (``bodies="ffrf"``): steady rolling (its relative equilibrium), then the torque
     of eq. (33)-(34) from t = 0 (``fault=False``: steady rolling on; ``torque_scale``: the torque's change
     scaled, for the small-amplitude check). Output every ``output_step``; q, qd in paper coordinates."""
     _check_run(t_end, h, output_step)
-    if not (np.isfinite(settle_s) and settle_s >= 0):
-        raise DriveInputError(f"settle_s = {settle_s}: expected a settling time >= 0 in s")
     wall0 = time.perf_counter()
     opt = BuildOptions(mesh=mesh, creep=creep, bodies="ffrf", ffrf_modes=ffrf_modes)
-    drive = build_ffrf(model, opt, q0=q0, fault=fault, torque_scale=torque_scale, settle_s=settle_s, h=h,
-                       load_jacobians=load_jacobians)
-    t_settled = time.perf_counter()
+    drive = build_ffrf(model, opt, q0=q0, fault=fault, torque_scale=torque_scale, h=h,
+                       spectral_radius=spectral_radius, load_jacobians=load_jacobians)
+    t_started = time.perf_counter()
     add_coordinate_record(drive)
     paper = add_paper_sensors(drive, exudyn_sensor_dir)
     if graphics is not False:
@@ -101,13 +98,13 @@ def run_ffrf(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: f
     info = {"h": h, "output_step": output_step, "mesh_law": "geometric (Python loads)" if mesh == "backlash"
             else "geometric, linear spring", "creep": creep, "spectral_radius": spectral_radius,
             "linear_solver": "EXUdense", "modified_newton": True, "build_s": t_build,
-            "settle_build_s": t_settled - wall0, "solve_s": t_solve, "n_ode2": drive.n_ode2,
+            "start_build_s": t_started - wall0, "solve_s": t_solve, "n_ode2": drive.n_ode2,
             "inventory": drive.inventory, "bodies": "ffrf", "build_options": asdict(opt),
             "ffrf": {"modes": {k: fb.modes.n_modes for k, fb in drive.bodies.items()},
                      "static_modes": {k: fb.modes.n_modes - fb.modes.n_normal for k, fb in drive.bodies.items()},
                      "highest_mode_hz": {k: float(fb.modes.frequencies_hz[-1]) for k, fb in drive.bodies.items()},
                      "spins_rad_s": {"rotor": drive.omega_R, "wheelset": drive.omega_W},
-                     "settle": drive.settle, "torque_scale": torque_scale, "fault": fault},
+                     "start": drive.start, "torque_scale": torque_scale, "fault": fault},
             **solver_statistics(drive.mbs)}
     if events is not None:
         info["first_mesh_opening_step_s"] = next((e.time for e in events if e.before == CONTACT), None)

@@ -1,4 +1,4 @@
-"""Exudyn's solver settings of one FFRF solve (the run, the settling and the static relaxation share them)."""
+"""Exudyn's solver settings of one FFRF solve (the run, the start's accelerations and the static relaxation share them)."""
 from __future__ import annotations
 
 from ..settings import apply_changes, default_settings

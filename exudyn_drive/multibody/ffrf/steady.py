@@ -8,10 +8,10 @@
    rigid motion plus component modes (exact: the static deflection lies in the span, `basis`).
 2. Rolling: every spinning part turns at its steady spin about its own axis, the deflections stay
    frozen in space (modal velocities -Omega L_z zeta), the stator stands.
-3. Settling: the finite-rotation equilibrium differs from the linear one at second order, so the
-   drive runs for a while with its non-rotating damping boosted (structure, couplings, silent blocks;
-   all of it vanishes in steady rolling, so the boost moves the equilibrium nowhere), then the
-   state is taken as the start and the damping restored.
+3. The relative equilibrium: the finite-rotation equilibrium differs from the non-spinning one at
+   second order (centrifugal and gyroscopic terms, the creep at the rolling spin), so Newton moves
+   the spun-up configuration to the exact steady rolling of the discrete drive
+   (`relative_equilibrium`).
 """
 from __future__ import annotations
 

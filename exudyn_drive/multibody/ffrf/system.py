@@ -17,19 +17,18 @@ from ...drive.model import DriveModel
 from ..options import BuildOptions
 from ..assembled import ExudynDrive
 from .builder import FFRFDriveBuilder, fault_torque, rolling_spins, steady_torque
-from .options import FFRFOptions
+from .options import SPECTRAL_RADIUS, FFRFOptions
 from .paper_map import paper_coordinates
+from .relative_equilibrium import relative_equilibrium, rolling_kinematics
 from .steady import apply_state, current_state, initial_state, spin_up
 
 # the static configuration by dynamic relaxation: chunks of RELAX_S at the step RELAX_H, all damping x RELAX_DAMPING,
 # until the mesh force moves less than RELAX_TOL (relative) over the second half of a chunk
 RELAX_S, RELAX_H, RELAX_DAMPING, RELAX_TOL, RELAX_CHUNKS = 0.2, 0.01, 20.0, 1e-10, 40
-SETTLE_DEFAULT = 0.04  # s of settling with boosted non-rotating damping (docs/ffrf.md, check (a))
-SETTLE_BOOST = {"structure": 30.0, "couplings": 30.0, "silent_blocks": 5.0, "creep": 1.0, "mesh": 1.0}
 
 
 def torque_law(model: DriveModel, fault: bool = True, scale: float = 1.0, t_fault: float = 0.0):
-    """M(t) as a law (t, ops): the steady torque before t_fault (settling), the fault (scaled) from t_fault on."""
+    """M(t) as a law (t, ops): the steady torque before t_fault, the fault (scaled) from t_fault on."""
     steady, f = steady_torque(model), fault_torque(model, scale)
     if not fault:
         return steady
@@ -53,9 +52,9 @@ class FFRFDrive(ExudynDrive):
     """An assembled finite-rotation drive: the `ExudynDrive` fields plus its FFRF bodies and rolling state.
 
     bodies: name -> `bodies.FFRFBody`; hub: the loads' `LoadHub`; omega_R, omega_W: steady spins [rad/s];
-    t_fault: solver time of the run's t = 0 (the end of the settling, which starts at solver time 0, when
-    the rolling began: the rolling angle is Omega (t + t_fault)); q_start: the paper state the rolling was
-    built from; settle: what the settling did.
+    t_fault: solver time of the run's t = 0 (0: the run starts in steady rolling, the rolling angle is
+    Omega (t + t_fault)); q_start: the paper state the rolling was built from; start: how the start was found
+    (the static solve and the relative equilibrium, `relative_equilibrium`).
     """
 
     builder: object | None = None
@@ -65,7 +64,7 @@ class FFRFDrive(ExudynDrive):
     omega_W: float = 0.0
     t_fault: float = 0.0
     q_start: np.ndarray | None = None
-    settle: dict = field(default_factory=dict)
+    start: dict = field(default_factory=dict)
 
     @property
     def n_ode2(self) -> int:
@@ -98,75 +97,6 @@ class FFRFDrive(ExudynDrive):
         st = current_state(self.mbs, self.state_nodes)
         q, qd = self.paper_state(np.array([t]), {n: (c[None, :], v[None, :]) for n, (c, v) in st.items()})
         return q[:, 0], qd[:, 0]
-
-
-def _boost(drive: "FFRFDrive", factor: dict | None) -> list:
-    """Multiply the non-rotating damping (all of it vanishes in steady rolling); returns the undo list."""
-    mbs = drive.mbs
-    undo = []
-
-    def scale(obj, key, k):
-        old = mbs.GetObjectParameter(obj, key)
-        undo.append((obj, key, old))
-        mbs.SetObjectParameter(obj, key, (np.asarray(old) * k).tolist() if not np.isscalar(old) else old * k)
-
-    f = factor or {}
-    for fb in drive.bodies.values():
-        k = f.get("structure", 1.0)
-        D, Kd = fb.D_reduced, fb.spin * fb.D_reduced @ fb.modes.L_z
-        undo += [(fb.damping_object, "dampingMatrix", D), (fb.damping_object, "stiffnessMatrix", Kd)]
-        mbs.SetObjectParameter(fb.damping_object, "dampingMatrix", k * D)
-        mbs.SetObjectParameter(fb.damping_object, "stiffnessMatrix", k * Kd)
-    for c in drive.model.couplings:
-        o = drive.items.objects.get(c.name)
-        if o is None:
-            continue
-        k = f.get("silent_blocks" if c.name.startswith("silent") else "couplings", 1.0)
-        scale(o, "damping", k)
-        if drive.items.types[c.name] == "ObjectConnectorRigidBodySpringDamper":
-            K = np.asarray(mbs.GetObjectParameter(o, "stiffness"))
-            comp = K - np.diag(np.diag(K))
-            undo.append((o, "stiffness", K))
-            mbs.SetObjectParameter(o, "stiffness", (np.diag(np.diag(K)) + k * comp).tolist())
-    for _, _, creep in drive.hub.wheels:
-        undo.append((creep, "boost", creep.boost))
-        creep.boost = f.get("creep", 1.0)
-    undo.append((drive.hub.mesh, "damping_boost", drive.hub.mesh.damping_boost))
-    drive.hub.mesh.damping_boost = f.get("mesh", 1.0)
-    return undo
-
-
-def _restore(drive: "FFRFDrive", undo: list) -> None:
-    for obj, key, old in reversed(undo):
-        if isinstance(obj, (int, np.integer)):
-            drive.mbs.SetObjectParameter(obj, key, old)
-        else:
-            setattr(obj, key, old)
-
-
-def settle(drive: "FFRFDrive", duration: float, h: float, boost: dict | None = None) -> dict:
-    """Run steady rolling for ``duration`` [s] before t = 0 with the boosted damping, take the end state as the
-    start (solver time ``duration`` = the run's t = 0), restore the damping."""
-    import exudyn as exu
-
-    from .solver_settings import settings
-
-    mbs = drive.mbs
-    if duration <= 0:
-        return {"duration_s": 0.0}
-    undo = _boost(drive, boost or SETTLE_BOOST)
-    sim = settings(duration, h, output_step=duration, start=0.0)
-    with contextlib.redirect_stdout(io.StringIO()):
-        mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    _restore(drive, undo)
-    rec = drive.hub.recorded()
-    tail = rec[rec[:, 0] >= 0.9 * duration]
-    drive.hub.record.clear()
-    apply_state(mbs, current_state(mbs, drive.state_nodes))
-    mbs.Assemble()
-    F = tail[:, 3]
-    return {"duration_s": duration, "h_s": h, "boost": dict(boost or SETTLE_BOOST),
-            "mesh_force_end_N": float(F[-1]), "mesh_force_spread_last_tenth_rel": float(np.ptp(F) / abs(F[-1]))}
 
 
 def static_configuration(model: DriveModel, options: BuildOptions, q_start: np.ndarray) -> tuple[dict, dict]:
@@ -216,17 +146,21 @@ def static_configuration(model: DriveModel, options: BuildOptions, q_start: np.n
 
 
 def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.ndarray | None = None,
-               fault: bool = True, torque_scale: float = 1.0, settle_s: float = SETTLE_DEFAULT,
-               h: float = 1e-5, static: bool = True, load_jacobians: bool = True) -> FFRFDrive:
-    """A new system with the finite-rotation drive in steady rolling around q0 (default: the static state),
-    settled for ``settle_s`` [s] at the step h; assembled. The run's t = 0 (the fault, eq. 34) is solver time
-    ``drive.t_fault = settle_s``."""
+               fault: bool = True, torque_scale: float = 1.0, h: float = 1e-5,
+               spectral_radius: float = SPECTRAL_RADIUS, static: bool = True,
+               load_jacobians: bool = True) -> FFRFDrive:
+    """A new system with the finite-rotation drive in steady rolling around q0 (default: the static state);
+    assembled. The start is the relative equilibrium of the drive integrated at the step h with the spectral
+    radius (`relative_equilibrium`), from the static configuration spun up (``static=False``: from q0 carried
+    into finite rotations). The run's t = 0 (the fault, eq. 34) is solver time ``drive.t_fault`` = 0."""
     import exudyn as exu
+
+    from .solver_settings import settings
 
     opt = options or BuildOptions(bodies="ffrf")
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    b = add_ffrf_drive(mbs, model, opt, torque_law(model, fault and opt.torque, torque_scale, settle_s), load_jacobians)
+    b = add_ffrf_drive(mbs, model, opt, torque_law(model, fault and opt.torque, torque_scale, 0.0), load_jacobians)
     mbs.Assemble()
     q_start = model.static_state if q0 is None else np.asarray(q0, dtype=float)
     if static:
@@ -239,10 +173,16 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
     mbs.SetPostStepUserFunction(b.hub.post_step)
     mbs.Assemble()
     b.hub.pre_step(mbs, 0.0)
+    kin = rolling_kinematics(b, h, spectral_radius)
+    q_guess = np.array(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial), dtype=float)
+    q, v, start_info = relative_equilibrium(b, kin, settings(10 * h, h, 10 * h, spectral_radius=spectral_radius),
+                                            q_guess)
+    apply_state(mbs, {k: (q[i], v[i]) for k, i in kin.ltg.items()})
+    mbs.Assemble()
+    b.hub.pre_step(mbs, 0.0)
     om_R, om_W = rolling_spins(model)
     drive = FFRFDrive(model=model, SC=SC, mbs=mbs, items=b.items, options=opt, P=np.zeros((0, 0)),
                       R=np.zeros((0, 0)), builder=b, bodies=b.bodies, hub=b.hub, omega_R=om_R, omega_W=om_W,
-                      t_fault=float(settle_s), q_start=q_start)
+                      t_fault=0.0, q_start=q_start, start={"static": static_info, **start_info})
     b.items.ffrf_drive = drive  # graphics.add_graphics(mbs, model, items) finds the drive here
-    drive.settle = {"static": static_info, **settle(drive, settle_s, h)}
     return drive
