@@ -70,3 +70,21 @@ def test_run_with_craig_bampton_bodies_writes_its_files(tmp_path):
     assert main(["run", "--bodies", "craig_bampton", "--t-end", "0.002", "--no-figures", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] and summary["samples"] == 21
+
+
+def test_run_with_ffrf_bodies_writes_the_same_files_with_the_absolute_spins(tmp_path):
+    """The finite-rotation engine from the command line: the same CSV, summary and figures as the other engines,
+    the spins absolute (about 314.6 and 89.3 rad/s at 200 km/h, v (1 + s0) / r times r_G / r_P for the rotor)."""
+    out = tmp_path / "ffrf"
+    assert main(["run", "--bodies", "ffrf", "--t-end", "0.001", "--out", str(out)]) == 0
+    with open(out / "sensors.csv") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    assert {"gear_mesh_force [N]", "rotor_speed [rad/s]", "wheelset_speed [rad/s]"} <= set(header)
+    assert len(rows) == 1 + 11
+    rotor = [float(r[header.index("rotor_speed [rad/s]")]) for r in rows[1:]]
+    wheel = [float(r[header.index("wheelset_speed [rad/s]")]) for r in rows[1:]]
+    assert min(rotor) > 300.0 and max(rotor) < 330.0 and min(wheel) > 85.0 and max(wheel) < 95.0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] and summary["samples"] == 11
+    assert "fig09_gear_mesh_force.png" in {p.name for p in (out / "figures").iterdir()}
