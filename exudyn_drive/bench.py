@@ -191,7 +191,7 @@ def _one_blas_thread():
 def run_bench(quick: bool = False, repeats: int | None = None, progress: Callable[[str], None] | None = print,
               ffrf: bool = True) -> dict:
     """{case: {median_s, ratio_to_exact, error}} plus peak memory and load; quick: 0.05 s events, one repeat,
-    no scipy peers, no FFRF row; ffrf=False: without the FFRF row (8 to 35 minutes on 2 cores, by load)."""
+    no scipy peers, no FFRF row; ffrf=False: without the FFRF row (5 to 35 minutes on 2 cores, by load)."""
     repeats = repeats or (1 if quick else 3)
     t_end = 0.05 if quick else 0.2
     model = paper_case()

@@ -280,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--repeats", type=int, default=None, help="repeats per case (default 3; 1 with --quick)")
     sp.add_argument("--json", type=Path, metavar="FILE", help="also write {case: {median_s, ratio_to_exact}}")
     sp.add_argument("--no-ffrf", action="store_true",
-                    help="leave out the finite-rotation row exudyn_ffrf (one 0.2 s run: 8 to 35 minutes on 2 cores, by load)")
+                    help="leave out the finite-rotation row exudyn_ffrf (one 0.2 s run: 5 to 35 minutes on 2 cores, by load)")
     sp.set_defaults(func=cmd_bench)
     from .studies.cli_entry import add_commands
 
