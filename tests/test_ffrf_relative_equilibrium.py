@@ -113,6 +113,7 @@ def test_the_start_is_the_relative_equilibrium_and_steady_rolling_stays_there():
 
     r = run_ffrf(paper_case(), t_end=0.002, fault=False)
     st = r.info["ffrf"]["start"]
+    assert st["converged"] and st["h_s"] == 1e-5 and st["spectral_radius"] == 0.9
     assert st["acceleration_residual"] <= 1e-7 * st["rolling_accelerations_max"]
     assert st["acceleration_residual"] <= 1e-3 * st["acceleration_residual_start"]
     assert st["algebraic_residual"] <= 1e-12

@@ -51,7 +51,8 @@ def _check(quantity: str, value: float, tol: float, gates: bool = True, **extra)
 
 def _start_summary(start: dict) -> dict:
     """What the report says of the start: the static solve and the relative equilibrium, without histories."""
-    keep = ("iterations", "jacobians", "acceleration_residual_start", "acceleration_residual", "algebraic_residual",
+    keep = ("converged", "h_s", "spectral_radius", "iterations", "jacobians", "acceleration_residual_start",
+            "acceleration_residual", "algebraic_residual",
             "rolling_accelerations_max", "spin_states_rad_s", "seconds")
     return {"static_converged": start.get("static", {}).get("converged"), **{k: start[k] for k in keep if k in start}}
 

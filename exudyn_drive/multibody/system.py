@@ -43,7 +43,8 @@ def add_drive(mbs, model: DriveModel, q0: np.ndarray | None = None, qd0: np.ndar
 def build_exudyn(model: DriveModel, q0: np.ndarray | None = None, qd0: np.ndarray | None = None,
                  **options) -> ExudynDrive:
     """A new SystemContainer with the drive in it, assembled; options: see `BuildOptions`
-    (``bodies="ffrf"``: the finite-rotation drive in steady rolling, an `ffrf.system.FFRFDrive`)."""
+    (``bodies="ffrf"``: the finite-rotation drive in steady rolling, an `ffrf.system.FFRFDrive`, its start
+    tuned for h = 1e-5 s and spectral radius 0.9, ``drive.start``; `ffrf.system.build_ffrf` takes others)."""
     import exudyn as exu
 
     opt = BuildOptions(**options)

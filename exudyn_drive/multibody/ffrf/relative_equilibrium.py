@@ -33,6 +33,7 @@ AE_WEIGHT = 1e6  # the algebraic equations' weight against the accelerations [1/
 GAUGE_WEIGHT = 1e3  # the weight of the row that holds the rolling angle of the wheelset frame
 FD_STEP = 1e-7  # finite-difference step of the Jacobian (coordinates: m, Euler parameters, modal)
 MAX_ITERATIONS = 12
+CONVERGED = 1e-6  # converged: acceleration residual <= CONVERGED x the largest rolling acceleration (5e-9 reached)
 
 
 def spin_lag(theta: float, spectral_radius: float) -> float:
@@ -62,7 +63,8 @@ class RollingKinematics:
 
     spins: Euler-parameter node -> velocity-state spin about its x axis [rad/s]; modal: modal node ->
     (spin, L_z); ltg: node -> global ODE2 indices; ref: node -> reference coordinates; gauge_node: the node
-    whose rolling angle the Newton holds (the wheelset frame)."""
+    whose rolling angle the Newton holds (the wheelset frame); h, spectral_radius: the integrator the spins'
+    velocity states are corrected for (`spin_lag`): a run at another step starts slightly off steady rolling."""
 
     n: int
     spins: dict
@@ -71,6 +73,8 @@ class RollingKinematics:
     ref: dict
     ep_nodes: tuple
     gauge_node: int
+    h: float
+    spectral_radius: float
 
     def _ep(self, q: np.ndarray, node: int) -> np.ndarray:
         return self.ref[node][3:7] + q[self.ltg[node][3:7]]
@@ -126,7 +130,8 @@ def rolling_kinematics(builder, h: float, spectral_radius: float) -> RollingKine
     ref = {k: np.asarray(mbs.GetNodeParameter(k, "referenceCoordinates"), dtype=float) for k in nodes}
     ep_nodes = tuple(k for k in nodes if mbs.GetNode(k)["nodeType"] == "RigidBodyEP")
     return RollingKinematics(n=int(sd.ODE2Size()), spins=spins, modal=modal, ltg=ltg, ref=ref,
-                             ep_nodes=ep_nodes, gauge_node=builder.bodies["wheelset"].frame_node)
+                             ep_nodes=ep_nodes, gauge_node=builder.bodies["wheelset"].frame_node, h=float(h),
+                             spectral_radius=float(spectral_radius))
 
 
 class _Accelerations:
@@ -203,12 +208,15 @@ def relative_equilibrium(builder, kin: RollingKinematics, sim, q_guess: np.ndarr
             break
     _, q, r = best
     a_rel = float(np.abs(r[:n]).max())
-    info = {"method": "relative equilibrium (Newton on Exudyn's initial accelerations)", "iterations": it,
+    a_max = float(np.abs(kin.accelerations(q)).max())
+    info = {"method": "relative equilibrium (Newton on Exudyn's initial accelerations)",
+            "converged": bool(a_rel <= CONVERGED * max(a_max, 1.0)),
+            "h_s": kin.h, "spectral_radius": kin.spectral_radius, "iterations": it,
             "jacobians": jacobians, "residual_evaluations": acc.count,
             "acceleration_residual_start": r0, "acceleration_residual": a_rel,
             "acceleration_residual_history": history,
             "algebraic_residual": float(np.abs(r[n:]).max() / AE_WEIGHT),
-            "rolling_accelerations_max": float(np.abs(kin.accelerations(q)).max()),
+            "rolling_accelerations_max": a_max,
             "spin_states_rad_s": {"rotor": kin.spins[builder.bodies["rotor"].frame_node],
                                   "wheelset": kin.spins[builder.bodies["wheelset"].frame_node]},
             "seconds": time.perf_counter() - t0}

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -177,6 +178,10 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
     q_guess = np.array(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial), dtype=float)
     q, v, start_info = relative_equilibrium(b, kin, settings(10 * h, h, 10 * h, spectral_radius=spectral_radius),
                                             q_guess)
+    if not start_info["converged"]:
+        warnings.warn(f"FFRF start: the relative equilibrium was not reached (acceleration residual "
+                      f"{start_info['acceleration_residual']:.3g} of rolling accelerations up to "
+                      f"{start_info['rolling_accelerations_max']:.3g}); the run starts off steady rolling", stacklevel=2)
     apply_state(mbs, {k: (q[i], v[i]) for k, i in kin.ltg.items()})
     mbs.Assemble()
     b.hub.pre_step(mbs, 0.0)
