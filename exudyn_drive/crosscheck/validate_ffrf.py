@@ -9,7 +9,8 @@
     paper signals (the mesh force minus its static value), their miss at the data's load (Richardson
     from h and h/2) and extrapolated to zero static load from a second load (s0 / 4): the FFRF moves
     about the loaded drive, the matrix model about the unloaded one, so the miss has a part of first
-    order in the static load (the stator's static turn); the zero-load miss within 1e-3 (gate);
+    order in the static load (measured by the stator's static turn, proportional to the load at fixed
+    data); the zero-load miss within 1e-3 (gate);
 (c) the full short circuit against the linear models: peaks, RMS differences, first opening and
     impact counts (informational: it is the measurement, `ffrf_table`);
 (d) the mesh stiffness varying over the tooth pitch: the gear-force spectrum of the fault, the
