@@ -23,8 +23,8 @@ axisymmetric (`coupling_connector`).
 
 ``static=True`` builds the same drive for Exudyn's static solver: nothing spins (no spin stiffening
 or compensation), the creep is its static force f_0, the torque the steady one, a torsion gauge holds
-the free rolling mode, and a Jacobian-only mesh element tells Newton the mesh stiffness. Its solution,
-spun up (`steady`), is the start of the dynamic run.
+the free rolling mode, and a Jacobian-only mesh element tells Newton the mesh stiffness. Its solution is
+the first guess of the run's start, the relative equilibrium of steady rolling (`relative_equilibrium`).
 """
 from __future__ import annotations
 

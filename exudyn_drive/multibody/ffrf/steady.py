@@ -7,11 +7,12 @@
    hollow shaft and wheelset take their own state. Each FFRF body's node coordinates are fitted by
    rigid motion plus component modes (exact: the static deflection lies in the span, `basis`).
 2. Rolling: every spinning part turns at its steady spin about its own axis, the deflections stay
-   frozen in space (modal velocities -Omega L_z zeta), the stator stands.
+   frozen in space (modal velocities -Omega L_z zeta), the stator stands (`initial_state` gives these
+   velocities with the coordinates).
 3. The relative equilibrium: the finite-rotation equilibrium differs from the non-spinning one at
    second order (centrifugal and gyroscopic terms, the creep at the rolling spin), so Newton moves
-   the spun-up configuration to the exact steady rolling of the discrete drive
-   (`relative_equilibrium`).
+   the configuration to the exact steady rolling of the discrete drive, whose velocities
+   (`relative_equilibrium.RollingKinematics`) replace those of step 2.
 """
 from __future__ import annotations
 
@@ -143,24 +144,3 @@ def current_state(mbs, nodes) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     ovt = exu.OutputVariableType
     return {n: (np.atleast_1d(np.asarray(mbs.GetNodeOutput(n, ovt.Coordinates), dtype=float)).copy(),
                 np.atleast_1d(np.asarray(mbs.GetNodeOutput(n, ovt.Coordinates_t), dtype=float)).copy()) for n in nodes}
-
-
-def spin_up(builder, coords: dict[int, np.ndarray]) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Steady rolling from a static (non-spinning) configuration: every part spins about its own axis at its
-    steady spin, the deflections frozen in space (modal rates -Omega L_z zeta), the stator at rest."""
-    mbs = builder.mbs
-    out = {n: (np.asarray(c, dtype=float), np.zeros(np.size(c))) for n, c in coords.items()}
-
-    def spin(node, omega):
-        ref = np.asarray(mbs.GetNodeParameter(node, "referenceCoordinates"), dtype=float)
-        c = out[node][0]
-        out[node] = (c, np.concatenate([np.zeros(3), ep_rates(ref[3:7] + c[3:7], np.array([omega, 0.0, 0.0]))]))
-
-    for fb in builder.bodies.values():
-        spin(fb.frame_node, fb.spin)
-        z = out[fb.modal_node][0]
-        out[fb.modal_node] = (z, -fb.spin * fb.modes.L_z @ z)
-    for node in (17, 18):
-        spin(builder.items.nodes[node], builder.omega_R)
-    spin(builder.items.nodes[19], builder.omega_W)
-    return out

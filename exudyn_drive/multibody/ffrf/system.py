@@ -21,7 +21,7 @@ from .builder import FFRFDriveBuilder, fault_torque, rolling_spins, steady_torqu
 from .options import SPECTRAL_RADIUS, FFRFOptions
 from .paper_map import paper_coordinates
 from .relative_equilibrium import relative_equilibrium, rolling_kinematics
-from .steady import apply_state, current_state, initial_state, spin_up
+from .steady import apply_state, current_state, initial_state
 
 # the static configuration by dynamic relaxation: chunks of RELAX_S at the step RELAX_H, all damping x RELAX_DAMPING,
 # until the mesh force moves less than RELAX_TOL (relative) over the second half of a chunk
@@ -152,8 +152,8 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
                load_jacobians: bool = True) -> FFRFDrive:
     """A new system with the finite-rotation drive in steady rolling around q0 (default: the static state);
     assembled. The start is the relative equilibrium of the drive integrated at the step h with the spectral
-    radius (`relative_equilibrium`), from the static configuration spun up (``static=False``: from q0 carried
-    into finite rotations). The run's t = 0 (the fault, eq. 34) is solver time ``drive.t_fault`` = 0."""
+    radius (`relative_equilibrium`), from the static configuration (``static=False``: from q0 carried into
+    finite rotations). The run's t = 0 (the fault, eq. 34) is solver time ``drive.t_fault`` = 0."""
     import exudyn as exu
 
     from .solver_settings import settings
@@ -166,7 +166,8 @@ def build_ffrf(model: DriveModel, options: BuildOptions | None = None, q0: np.nd
     q_start = model.static_state if q0 is None else np.asarray(q0, dtype=float)
     if static:
         coords, static_info = static_configuration(model, opt, q_start)
-        apply_state(mbs, spin_up(b, coords))
+        # coordinates only: the relative equilibrium sets the rolling velocities
+        apply_state(mbs, {n: (c, np.zeros(np.size(c))) for n, c in coords.items()})
     else:
         static_info = {}
         apply_state(mbs, initial_state(b, q_start))
