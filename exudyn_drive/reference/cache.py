@@ -33,7 +33,7 @@ def digest(*items) -> bytes:
         if isinstance(x, np.ndarray):
             a = np.ascontiguousarray(x)
             h.update(repr((a.shape, a.dtype.str)).encode())
-            h.update(a.tobytes() if a.dtype.hasobject else a.reshape(-1).view(np.uint8))  # in place: no copy
+            h.update(a.tobytes())
         else:
             h.update(repr(x).encode())
         h.update(b"\0")
