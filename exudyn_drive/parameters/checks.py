@@ -39,7 +39,7 @@ def check_consistency(p: DriveParameters) -> list[str]:
         err.append(f"key 'gear.k_G_variation' = {g.k_G_variation:g}: expected an amplitude in [0, 0.5)")
     x16 = lay.rotor_x_origin - rot.node_x[-1]
     if abs(x16 - p19[0]) > TOL_LENGTH:
-        err.append(f"key 'layout.point_19' x = {p19[0]} m: the pinion (rotor node 16) is at x_S = {x16:.4f} m, "
+        err.append(f"key 'layout.point_19' x = {p19[0]} m: the pinion (rotor node 16) is at x_S = {x16:.4g} m, "
                    f"expected the gear plane at the pinion")
     if abs(p.hollow_shaft.node_x[0] - p19[0]) > TOL_LENGTH:
         err.append(f"key 'hollow_shaft.node_x' first = {p.hollow_shaft.node_x[0]} m: expected node 21 in the "
@@ -78,38 +78,54 @@ def check_consistency(p: DriveParameters) -> list[str]:
 
 PLAUSIBLE_FACTOR = 1e6  # (messages: "1e+06") a positive parameter more than this factor from the default data's is refused
 _MAGNITUDE_CHECKS = ("positive", "nonnegative", "list_positive", "list_nonnegative", "vec3_positive")
+_SIGNED_CHECKS = ("any", "vec3", "list")  # coordinates [m]: any sign, zero allowed; bounded by the drive's size
+
+
+def _leaves(obj, ref, prefix: str = ""):
+    """(key, field, value, reference value) of every parameter below ``obj``, ``ref`` its counterpart."""
+    for f in dataclasses.fields(obj):
+        value, base = getattr(obj, f.name), getattr(ref, f.name)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            yield from _leaves(value, base, f"{name}.")
+        else:
+            yield name, f, value, base
+
+
+def _numbers(x) -> tuple:
+    return x if isinstance(x, tuple) else (x,)
 
 
 def check_plausibility(p: DriveParameters, reference: DriveParameters) -> list[str]:
-    """One line per positive parameter more than `PLAUSIBLE_FACTOR` away from ``reference`` (the default data).
+    """One line per parameter far outside ``reference`` (the default data), by `PLAUSIBLE_FACTOR`.
 
     Values that pass the checks of their own (positive, finite) but are 1e6 times the default
     data's, or smaller than its millionth, make the model meaningless (a mass ratio of 1e300)
     and overflow the engines; they are refused by key. Zero (where allowed) is not checked.
+    A coordinate (any sign, zero allowed) more than `PLAUSIBLE_FACTOR` times the largest coordinate
+    of the default data (the drive's size) from the origin is refused the same way.
     """
     err: list[str] = []
-
-    def walk(obj, ref, prefix: str) -> None:
-        for f in dataclasses.fields(obj):
-            value, base = getattr(obj, f.name), getattr(ref, f.name)
-            name = f"{prefix}{f.name}"
-            if dataclasses.is_dataclass(value):
-                walk(value, base, f"{name}.")
-                continue
-            if f.metadata.get("check") not in _MAGNITUDE_CHECKS:
-                continue
-            values = value if isinstance(value, tuple) else (value,)
-            bases = [abs(b) for b in (base if isinstance(base, tuple) else (base,)) if b]
-            if not bases:
-                continue
-            lo, hi = min(bases) / PLAUSIBLE_FACTOR, max(bases) * PLAUSIBLE_FACTOR
-            bad = next((v for v in values if v and not lo <= abs(v) <= hi), None)
+    size = max((abs(v) for _, f, value, _ in _leaves(reference, reference)
+                if f.metadata.get("check") in _SIGNED_CHECKS for v in _numbers(value)), default=0.0)
+    for name, f, value, base in _leaves(p, reference):
+        check, unit = f.metadata.get("check"), f.metadata.get("unit", "")
+        if check in _SIGNED_CHECKS and size:
+            bad = next((v for v in _numbers(value) if not abs(v) <= size * PLAUSIBLE_FACTOR), None)
             if bad is not None:
-                unit = f.metadata.get("unit", "")
-                ref_text = f"{bases[0]:g}" if len(bases) == 1 else f"{min(bases):g} to {max(bases):g}"
-                err.append(f"key {name!r} = {bad:g} {unit}: implausible, more than {PLAUSIBLE_FACTOR:.0e} times "
-                           f"{'above' if abs(bad) > hi else 'below'} the default data's {ref_text} {unit}; expected "
-                           f"{lo:g} to {hi:g} {unit}")
-
-    walk(p, reference, "")
+                err.append(f"key {name!r} = {bad:g} {unit}: implausible, more than {PLAUSIBLE_FACTOR:.0e} times the "
+                           f"largest coordinate of the default data ({size:g} {unit}); expected at most "
+                           f"{size * PLAUSIBLE_FACTOR:g} {unit} from the origin")
+        if check not in _MAGNITUDE_CHECKS:
+            continue
+        bases = [abs(b) for b in _numbers(base) if b]
+        if not bases:
+            continue
+        lo, hi = min(bases) / PLAUSIBLE_FACTOR, max(bases) * PLAUSIBLE_FACTOR
+        bad = next((v for v in _numbers(value) if v and not lo <= abs(v) <= hi), None)
+        if bad is not None:
+            ref_text = f"{bases[0]:g}" if len(bases) == 1 else f"{min(bases):g} to {max(bases):g}"
+            err.append(f"key {name!r} = {bad:g} {unit}: implausible, more than {PLAUSIBLE_FACTOR:.0e} times "
+                       f"{'above' if abs(bad) > hi else 'below'} the default data's {ref_text} {unit}; expected "
+                       f"{lo:g} to {hi:g} {unit}")
     return err

@@ -272,9 +272,9 @@ def load_parameters(path: str | Path | None = None, overrides: dict | None = Non
     params = _build(DriveParameters, raw, "", errors)
     if errors:
         raise ParameterError(errors)
-    errors = check_consistency(params)
-    if path is not None or overrides:
-        errors += check_plausibility(params, _default_parameters())
+    # implausible values alone: the consistency checks' messages would only derive from them
+    errors = check_plausibility(params, _default_parameters()) if path is not None or overrides else []
+    errors = errors or check_consistency(params)
     if errors:
         raise ParameterError(errors)
     return params
