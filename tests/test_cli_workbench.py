@@ -77,4 +77,5 @@ def test_view_needs_a_solution_file(tmp_path):
     r = _cli("view", tmp_path / "r")
     assert r.returncode == 2 and SOLUTION_FILE in r.stderr and "--solution-file" in r.stderr
     r = _cli("view", tmp_path / "missing")
-    assert r.returncode == 2 and "summary.json" in r.stderr or SOLUTION_FILE in r.stderr
+    assert r.returncode == 2 and ("summary.json" in r.stderr or SOLUTION_FILE in r.stderr), r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

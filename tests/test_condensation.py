@@ -24,9 +24,19 @@ def test_error_39_by_hand():
     assert error_39(q, qm)["peak"] == pytest.approx((0.1 / 4 + 0.4 / 4 + 0.05 / 0.5) / 6)
 
 
-def test_delta_decreases_with_m_and_vanishes_at_m_equal_n(model):
-    rows = condensation_errors(model, modes=(20, 50, 100, 187), horizons=(0.1,))
+def test_delta_decreases_with_m(model):
+    """More master modes, smaller error (39). (m = n, the full model itself in modal coordinates, is
+    tests/test_exact.py::test_condensation_with_all_modes_reproduces_the_full_model.)"""
+    rows = condensation_errors(model, modes=(20, 50, 100), horizons=(0.1,))
     err = [r["delta_peak"] for r in rows]
     assert all(a > b for a, b in zip(err, err[1:]))
-    assert err[-1] < 1e-12
-    assert smallest_adequate_m(rows, 0.1, 1e-3) == 50
+
+
+def test_smallest_adequate_m_needs_every_larger_m_to_be_adequate_too():
+    """By hand: errors 0.5, 0.02, 0.05, 0.001, 0.002 at m = 10 ... 50; for the accuracy 0.03 the answer
+    is 40 (m = 20 meets it, but m = 30 does not), for 0.1 it is 20, for 1e-4 none."""
+    rows = [{"m": m, "T": 0.1, "delta_peak": e} for m, e in zip((10, 20, 30, 40, 50), (0.5, 0.02, 0.05, 0.001, 0.002))]
+    rows += [{"m": 10, "T": 0.2, "delta_peak": 0.0}]  # another horizon: not mixed in
+    assert smallest_adequate_m(rows, 0.1, 0.03) == 40
+    assert smallest_adequate_m(rows, 0.1, 0.1) == 20
+    assert smallest_adequate_m(rows, 0.1, 1e-4) is None

@@ -23,7 +23,7 @@ def test_one_dof_backlash_oscillator_matches_its_piecewise_closed_form():
     period, flight back (closed form by hand: w = sqrt(k/m), v1 = x0 w, flight u / v1)."""
     m, k, u, x0 = 2.0, 8.0e3, 1e-3, 2e-3
     w = np.sqrt(k / m)
-    tr = propagate_exact(one_dof(m, k, u=u, x0=x0), t_end=0.12, h=1e-3)  # coarse output: 1 ms
+    tr = propagate_exact(one_dof(m, k, u=u, x0=x0), t_end=0.145, h=1e-3)  # coarse output: 1 ms
     t1 = np.pi / (2 * w)                 # contact -> gap at x = 0
     t2 = t1 + u / (x0 * w)               # gap -> back flank at x = -u
     t3 = t2 + np.pi / w                  # back flank -> gap at x = -u
@@ -31,13 +31,20 @@ def test_one_dof_backlash_oscillator_matches_its_piecewise_closed_form():
     period = 2 * np.pi / w + 2 * u / (x0 * w)
     expect = [(t1, CONTACT, GAP), (t2, GAP, BACK_FLANK), (t3, BACK_FLANK, GAP), (t4, GAP, CONTACT),
               (t1 + period, CONTACT, GAP)]
+    assert t1 + period < 0.145 < t2 + period and len(tr.events) == len(expect)
     for ev, (te, a, b) in zip(tr.events, expect):
         assert (ev.before, ev.after) == (a, b)
         assert ev.time == pytest.approx(te, abs=1e-13)
-    # amplitude on the back flank: -u - x0, at the middle of the back-flank phase
-    x_bf = -u - x0 * np.sin(w * (tr.t - t2))
-    sel = (tr.t > t2) & (tr.t < t3)
-    np.testing.assert_allclose(tr.y[0, sel], x_bf[sel], atol=1e-14)
+    # the motion in every phase: cosine in contact, straight flights at -+ v1, the back-flank half wave
+    v1 = x0 * w
+    t = tr.t
+    x = np.where(t < t1, x0 * np.cos(w * t), 0.0)
+    x = np.where((t >= t1) & (t < t2), -v1 * (t - t1), x)
+    x = np.where((t >= t2) & (t < t3), -u - x0 * np.sin(w * (t - t2)), x)
+    x = np.where((t >= t3) & (t < t4), -u + v1 * (t - t3), x)
+    x = np.where((t >= t4) & (t < t1 + period), x0 * np.sin(w * (t - t4)), x)
+    x = np.where(t >= t1 + period, -v1 * (t - t1 - period), x)
+    np.testing.assert_allclose(tr.y[0], x, atol=1e-14)
 
 
 def test_a_gap_shorter_than_the_output_step_is_still_found():
@@ -233,13 +240,14 @@ def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mo
 
 @pytest.mark.parametrize("h", [1e-3, 2.5e-4, 1e-4])
 def test_three_dof_event_times_do_not_depend_on_the_output_step(h):
-    """The event grid, the base level and the windows all change with h; the events must not."""
+    """The event grid, the base level and the windows all change with h; the events must not (against
+    a run at 2 ms, an output step none of the cases uses)."""
     s = three_dof(stiff_mode=True)
-    ref = propagate_exact(s, 0.2, 1e-3)
+    ref = propagate_exact(s, 0.2, 2e-3)
     tr = propagate_exact(s, 0.2, h)
     assert [(e.before, e.after) for e in tr.events] == [(e.before, e.after) for e in ref.events]
     assert max(abs(a.time - b.time) for a, b in zip(tr.events, ref.events)) < 1e-12
-    every = int(round(1e-3 / h))
+    every = int(round(2e-3 / h))
     np.testing.assert_allclose(tr.y[:, ::every], ref.y, atol=1e-10 * np.abs(ref.y).max())
 
 

@@ -49,7 +49,14 @@ def test_default_drive_is_stable_and_its_lowest_mode_is_rotor_torsion_with_stato
     assert low.eigenvalue.real < 0
     assert 3.0 < low.im_hz < 12.0  # an independent prototype with the same data: 7.5 Hz, 12-30 % (docs/parameters.md)
     assert 0.05 < low.zeta < 0.35
-    assert "torsion" in low.label
+    assert low.label.startswith("rotor torsion")
+    # "with stator": the stator (with gearbox) carries a fifth or more of the mode's kinetic energy
+    from exudyn_drive.analysis.modes import damped_shapes, energy_shares
+    lam, v = min(damped_shapes(model.M, model.B, model.K), key=lambda lv: abs(lv[0] - low.eigenvalue))
+    assert abs(lam - low.eigenvalue) < 1e-9 * abs(lam)
+    shares = energy_shares(model.M, v)
+    assert shares[("rotor", "torsion")] == max(shares.values())
+    assert sum(e for (block, _), e in shares.items() if block == "stator") > 0.2
 
 
 def test_labels_name_the_dominant_subsystem_and_motion(model):

@@ -41,8 +41,13 @@ def test_paper_like_reproduces_the_paper_eigenvalue(capsys):
     assert rep["rigid_body_modes"] == 1 and rep["n_dof"] == 187
 
 
-def test_default_data_differ_from_the_paper_and_the_table_keeps_sources():
+def test_default_data_differ_from_the_paper_and_the_table_keeps_sources(capsys):
     # the default is physically plausible and does not hit the paper's value (docs/model.md sect. 9)
+    default = {r["key"]: r for r in parameter_table()}
+    assert default["silent_blocks.loss_factor"]["value"] == 0.15  # rubber 0.1-0.2, not the paper_like 0.005
+    assert main(["modes", "--json"]) == 0
+    low = json.loads(capsys.readouterr().out)["lowest_oscillatory"]
+    assert abs(low["im_hz"] - PAPER_IM_HZ) > 0.02 * PAPER_IM_HZ or abs(low["re_hz"] - PAPER_RE_HZ) > 0.1 * abs(PAPER_RE_HZ)
     rows = {r["key"]: r for r in parameter_table(data_file(PAPER_LIKE_FILE))}
     assert rows["silent_blocks.loss_factor"]["value"] == 0.005 and rows["silent_blocks.loss_factor"]["label"] == "C"
     assert rows["gear.k_G"]["label"] == "E"  # unchanged keys keep the default's label

@@ -62,10 +62,16 @@ def _circulatory(n_out_every=1, c=None):
                                  backlash=False, y0=np.array([1.0, 0.0]))
 
 
-def test_flutter_growth_rate_is_the_closed_form():
-    # the follower system's eigenvalues: lambda^2 = -(1 +- 0.5 i)
-    lam = np.sqrt(-(1 + 0.5j))
-    assert abs(lam.real) == pytest.approx(0.24293413587832282, rel=1e-12)
+def test_the_follower_system_flutters_at_the_closed_form_rate():
+    """The eigenvalues of the system the two tests below integrate (first-order form of M y'' + K y = 0)
+    against the closed form lambda^2 = -(1 +- 0.5 i): the largest real part is Re sqrt(-(1 + 0.5 i))
+    = sqrt((sqrt(1.25) - 1) / 2) = 0.24293..., so the energy's envelope grows like e^(0.486 t)."""
+    s = _circulatory()
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(s.M, s.K), -np.linalg.solve(s.M, s.B)]])
+    lam = np.linalg.eigvals(A)
+    assert max(lam.real) == pytest.approx(np.sqrt((np.sqrt(1.25) - 1.0) / 2.0), rel=1e-12)
+    closed = np.array([s_ * np.sqrt(-(1.0 + sg * 0.5j)) for sg in (1, -1) for s_ in (1, -1)])
+    np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(closed), rtol=1e-12)
 
 
 def test_the_implicit_solver_stops_when_energy_grows_beyond_the_work_of_the_forces():

@@ -29,12 +29,31 @@ def test_dynamic_parts_vanish_and_totals_carry_the_static_load_before_the_fault(
                                atol=1e-12 * np.abs(tors).max())
 
 
-def test_total_force_is_static_plus_dynamic_vector_so_its_magnitude_obeys_the_triangle_inequality(run):
-    # |f0 + df| lies between ||f0| - |df|| and |f0| + |df|: fails if a total were taken from q - q_static
-    for dyn, tot in PAIRS:
-        f0, df, f = run.signal(tot).values[0], run.signal(dyn).values, run.signal(tot).values
-        assert np.all(f <= f0 + df + 1e-9 * f0) and np.all(f >= np.abs(f0 - df) - 1e-9 * f0), tot
-        assert np.ptp(f) > 1e-3 * f0, tot  # and the fault moves it
+def test_block_forces_are_the_springs_at_the_stator_points_static_share_in_the_total_only(model, run):
+    """By hand (the stator rigid, small rotations, its node 20 at x_20): a block at p deflects by
+    d = u_20 + psi_20 x (p - x_20), its force is k d + c d' in the block's principal frame; the total
+    from q, the dynamic part from q - q_static. A total taken from q - q_static, or a dynamic part
+    without the static state removed, fails; so does a wrong lever."""
+    s20 = dofs.node_start(20)
+    x20 = model.geometry.positions[20]
+    q_st = model.static_state[:, None]
+    for blk in "ABC":
+        c = next(c for c in model.couplings if c.name == f"silent_block_{blk}")
+        assert (c.node_a, c.node_b) == (20, 0)
+        F, r = np.asarray(c.frame), np.asarray(c.point) - x20
+        k, b = np.asarray(c.stiffness[:3])[:, None], np.asarray(c.damping[:3])[:, None]
+
+        def force(q, qd):
+            d = q[s20:s20 + 3] + np.cross(q[s20 + 3:s20 + 6], r, axis=0)
+            dd = qd[s20:s20 + 3] + np.cross(qd[s20 + 3:s20 + 6], r, axis=0)
+            return k * (F @ d) + b * (F @ dd)
+
+        total = np.linalg.norm(force(run.q, run.qd), axis=0)
+        dynamic = np.linalg.norm(force(run.q - q_st, run.qd), axis=0)
+        np.testing.assert_allclose(run.signal(f"silent_block_{blk}_total_force").values, total, rtol=1e-9)
+        np.testing.assert_allclose(run.signal(f"silent_block_{blk}_dynamic_force").values, dynamic,
+                                   rtol=1e-9, atol=1e-9 * dynamic.max())
+        assert total[0] > 0.1 * dynamic.max() and np.ptp(total) > 1e-3 * total[0]  # both shares matter here
 
 
 def test_rolling_mode_turns_rotor_and_wheelset_in_the_gear_ratio(model):

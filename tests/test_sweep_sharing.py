@@ -130,16 +130,23 @@ def test_cache_keys_tell_shapes_dtypes_and_values_apart():
     assert cache.digest(np.asfortranarray(np.ones((3, 2)))) == cache.digest(np.ones((3, 2)))
 
 
-def test_the_cache_stores_nothing_when_off_and_keeps_few_entries():
+def test_the_cache_stores_nothing_when_off_and_keeps_the_newest_entries():
     calls = []
+
+    def compute(i):
+        calls.append(i)
+        return [i]  # a new object per computation
+
     with cache.disabled():
-        cache.cached("t", b"k", lambda: calls.append(1))
-        cache.cached("t", b"k", lambda: calls.append(1))
-    assert len(calls) == 2
-    for i in range(cache.MAX_ENTRIES + 3):
-        cache.cached("t", bytes([i]), lambda: calls.append(1))
-    cache.cached("t", bytes([0]), lambda: calls.append(1))  # evicted: computed again
-    assert len(calls) == 2 + cache.MAX_ENTRIES + 3 + 1
+        cache.cached("t", b"k", lambda: compute(-1))
+        cache.cached("t", b"k", lambda: compute(-1))
+    assert calls == [-1, -1]
+    first = {i: cache.cached("t", bytes([i]), lambda i=i: compute(i)) for i in range(cache.MAX_ENTRIES + 3)}
+    assert calls[2:] == list(range(cache.MAX_ENTRIES + 3))
+    newest = cache.MAX_ENTRIES + 2
+    assert cache.cached("t", bytes([newest]), lambda: compute(99)) is first[newest]  # a hit: the stored object
+    cache.cached("t", bytes([0]), lambda: compute(0))  # the oldest was evicted: computed again
+    assert calls[-1] == 0 and 99 not in calls
 
 
 def test_the_propagators_regime_tests_follow_the_mesh_law():
