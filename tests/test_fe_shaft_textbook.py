@@ -3,7 +3,8 @@
 Reference values: the book's natural frequencies (Timoshenko elements, 6 elements) to two
 decimals, as the ROSS rotordynamics package pins them in its public test suite
 (ross/tests/test_examples.py, example 1); the Rayleigh rows are ROSS 2.3.0's results for the
-same rotor with shear deformation switched off (shear_effects=False), rounded to two decimals.
+same rotor with shear deformation switched off (shear_effects=False), rounded to two decimals. The
+torsion mode's reference is the exact continuous solution (transfer matrices), computed in the test.
 """
 from __future__ import annotations
 
@@ -23,7 +24,6 @@ BOOK_4000 = [85.39, 87.80, 251.78, 294.71, 600.18, 827.08]         # book, Timos
 RAYLEIGH_6_0 = [86.71, 86.71, 274.75, 274.75, 717.11, 717.11]      # ROSS 2.3.0, no shear
 RAYLEIGH_6_4000 = [85.44, 87.85, 252.11, 295.30, 600.51, 827.71]   # ROSS 2.3.0, no shear
 RAYLEIGH_48_0 = [86.71, 86.71, 274.74, 274.74, 716.95, 716.95]     # ROSS 2.3.0, no shear
-TORSION_MODE = 650.41                                              # reference file, not bending
 
 
 def _rotor(n_el: int, shear: bool = False) -> Shaft:
@@ -81,8 +81,43 @@ def test_non_lateral_modes_at_0rpm() -> None:
     other = omega[frac < 0.001]
     # unsupported axial and torsional rigid-body modes
     assert np.sum(other < 1.0) == 2
-    # the torsional mode of the two discs against each other
-    assert np.min(np.abs(other - TORSION_MODE)) / TORSION_MODE < 1e-4
+    # the torsional mode of the two discs against each other (650.407 rad/s, the exact solution below)
+    assert np.min(np.abs(other - _exact_torsion_mode())) / _exact_torsion_mode() < 1e-6
+
+
+def _exact_torsion_mode() -> float:
+    """The lowest elastic torsion mode of the free-free shaft with its two discs, continuous and exact: transfer
+    matrices of the uniform shaft (theta, T) -> (cos bL theta + sin bL / (G J b) T, -G J b sin bL theta + cos bL T),
+    b = omega sqrt(rho / G), the discs' jumps T -> T - omega^2 I_p theta; its root of T(1.5 m) = 0."""
+    from scipy.optimize import brentq
+
+    J = math.pi * 0.05**4 / 32
+    d2, d4 = _rotor(6).discs
+
+    def end_torque(w: float) -> float:
+        b = w * math.sqrt(STEEL.density / STEEL.G)
+        c, s_, GJb = math.cos(0.5 * b), math.sin(0.5 * b), STEEL.G * J * b
+        th, T = 1.0, 0.0
+        for Ip in (d2.polar_inertia, d4.polar_inertia, 0.0):
+            th, T = c * th + s_ / GJb * T, -GJb * s_ * th + c * T
+            T -= w**2 * Ip * th
+        return T
+
+    return brentq(end_torque, 500.0, 800.0, xtol=1e-12)
+
+
+def test_torsion_mode_converges_at_second_order_to_the_exact_solution() -> None:
+    """Linear torsion elements with consistent mass: the error falls fourfold per halving of the elements
+    (measured 7.6e-7, 1.9e-7, 4.8e-8, 1.2e-8 for 6 to 48 elements)."""
+    exact = _exact_torsion_mode()
+    errors = []
+    for n in (6, 12, 24, 48):
+        omega, frac = _modes_0rpm(_rotor(n).matrices())
+        other = omega[frac < 0.001]
+        errors.append(float(np.min(np.abs(other - exact)) / exact))
+    rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(rates - 2.0) < 0.1), rates
+    assert errors[0] < 1e-6
 
 
 # The Rayleigh references carry two decimals: agreement to their rounding (0.005 rad/s) is

@@ -24,9 +24,11 @@ def test_dynamic_parts_vanish_and_totals_carry_the_static_load_before_the_fault(
         assert run.signal(tot).values[0] > 0.0, tot  # the steady torque loads every support
     tors = run.signal("ring_17_packet_total_torsion").values
     assert run.signal("ring_17_packet_dynamic_torsion").values[0] == pytest.approx(0.0, abs=1e-12)
-    # the steady torque enters at the packet (nodes 6-10), so the bars to the rings carry almost none of it
-    np.testing.assert_allclose(tors - run.signal("ring_17_packet_dynamic_torsion").values, tors[0],
-                               atol=1e-12 * np.abs(tors).max())
+    # the steady torque enters at the packet (nodes 6-10) and nothing loads the rings: the bars' static torsion
+    # is zero, so total and dynamic torsion are the same signal
+    dyn = run.signal("ring_17_packet_dynamic_torsion").values
+    assert abs(tors[0]) <= 1e-9 * np.abs(dyn).max()
+    np.testing.assert_allclose(tors, dyn, atol=1e-9 * np.abs(dyn).max())
 
 
 def test_block_forces_are_the_springs_at_the_stator_points_static_share_in_the_total_only(model, run):
