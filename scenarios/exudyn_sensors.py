@@ -13,7 +13,7 @@ import exudyn_drive as ed  # noqa: E402
 
 from _common import options  # noqa: E402
 
-args = options(__doc__, "exudyn_sensors")
+args = options(__doc__, "exudyn_sensors", engine=False)  # Exudyn only
 args.out.mkdir(parents=True, exist_ok=True)
 mine = {}
 

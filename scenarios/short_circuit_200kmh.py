@@ -5,7 +5,7 @@ from exudyn_drive.plots import PAPER_FIGURES
 
 from _common import options
 
-args = options(__doc__, "short_circuit_200kmh")
+args = options(__doc__, "short_circuit_200kmh", engine=False)  # it runs both engines
 model = ed.paper_case()                                   # default data, the paper's operating point
 runs, labels = [], []
 for engine in ("exudyn", "matrix"):

@@ -5,15 +5,30 @@ import pytest
 from exudyn_drive.drive.creep import CreepContact, adhesion_law
 
 
-def test_polach_maximum_matches_the_independent_prototype(params):
-    # an independent prototype with the same data, dry (docs/parameters.md): max 0.344 at s = 0.0141 at 200 km/h,
-    # 0.435 at s = 0.033 at 40 km/h.
+def _polach_by_hand(params, s, v):
+    """Polach, Wear 258 (2005) 992-1000, eq. for F / Q written out here from the paper, not from the code:
+    mu = mu_0 ((1 - A) e^(-B s v) + A), eps = (2/3) (3/8) (G / a) C11 pi a^2 b s / (Q mu),
+    F / Q = (2 mu / pi) (k_A eps / (1 + (k_A eps)^2) + atan(k_S eps))."""
+    ps, wr, Q = params.adhesion.active, params.wheel_rail, params.operating_point.N0
+    mu = ps.mu_0 * ((1 - ps.A) * np.exp(-ps.B * s * v) + ps.A)
+    eps = 2 / 3 * 3 / 8 * wr.G / wr.a * wr.C11 * np.pi * wr.a**2 * wr.b * s / (Q * mu)
+    return 2 * mu / np.pi * (ps.k_A * eps / (1 + (ps.k_A * eps) ** 2) + np.arctan(ps.k_S * eps))
+
+
+def test_polach_maximum_matches_the_formula_evaluated_on_a_dense_grid(params):
+    """Reference: the formula by hand on 2e5 creepages (a grid search, no optimizer): dry data, max 0.34428 at
+    s = 0.01410 at 200 km/h and 0.43506 at 0.03296 at 40 km/h (also an independent prototype's 0.344 / 0.0141 and
+    0.435 / 0.033, docs/parameters.md)."""
     law = adhesion_law(params)
-    s, mu = law.maximum(200 / 3.6)
-    assert mu == pytest.approx(0.344, abs=0.0006) and s == pytest.approx(0.0141, rel=0.02)
-    s, mu = law.maximum(40 / 3.6)
-    assert mu == pytest.approx(0.435, abs=0.0006) and s == pytest.approx(0.033, rel=0.03)
-    assert law.mu(0.005, 200 / 3.6) < law.mu(0.0141, 200 / 3.6)  # s0 = 0.005 on the rising branch
+    grid = np.geomspace(1e-5, 0.5, 200_001)
+    for v in (200 / 3.6, 40 / 3.6):
+        mu_grid = _polach_by_hand(params, grid, v)
+        k = int(np.argmax(mu_grid))
+        s, mu = law.maximum(v)
+        assert mu == pytest.approx(mu_grid[k], rel=1e-8)  # a flat maximum: mu to 1e-8, s to the grid's spacing
+        assert s == pytest.approx(grid[k], rel=2e-4)
+        np.testing.assert_allclose(law.mu(grid[::1000], v), mu_grid[::1000], rtol=1e-12)
+    assert law.mu(0.005, 200 / 3.6) < law.maximum(200 / 3.6)[1]  # s0 = 0.005 on the rising branch
 
 
 def test_polach_initial_slope_is_the_closed_form(params):
