@@ -1,6 +1,6 @@
 """The static load's stiffness in the finite-rotation drive, item by item, and what it explains of check (b).
 
-    PYTHONPATH=. python validation/ffrf_load_stiffness.py [--t-end 0.02] [--out out/ffrf_load_stiffness]
+    PYTHONPATH=. python validation/ffrf_load_stiffness.py [--t-end 0.02] [--turn RAD] [--out out/ffrf_load_stiffness]
 
 Check (b) of docs/ffrf.md: the FFRF drive's small fault misses the linear model (on the same
 component modes) by a part proportional to the static load (silent block B 3.5e-3 at the data's
@@ -17,8 +17,9 @@ at the data's s0 and at s0 / 4, each at its own FFRF equilibrium (one Newton ste
 static state). The load's part G = (K_t(s0) - K_t(s0/4)) / (1 - M(s0/4) / M(s0)) (M the steady
 torque) splits by item: each connector group switched off (`activeConnector`), the mesh and creep
 loads zeroed, the chart's curvature term. Then the reference of (b) with G (or one item's part)
-added to its K against the FFRF's small fault at the data's load. Prints a table (about 15 minutes
-on one core), writes report.md to --out.
+added to its K against the FFRF's small fault at the data's load. Prints a table (about 7 minutes
+on a free core; ``--turn``: the tangent again with the drive rolled rigidly, twice that), writes report.md
+to --out.
 """
 from __future__ import annotations
 
@@ -33,6 +34,7 @@ from exudyn_drive.api import paper_case
 from exudyn_drive.crosscheck.ffrf_reference import comparison_system, ritz_basis
 from exudyn_drive.crosscheck.ffrf_tangent import StaticTangent, static_drive
 from exudyn_drive.crosscheck.validate_ffrf import PAPER_SIGNALS, SMALL_SCALE, dynamic_signals
+from exudyn_drive.drive import dofs
 from exudyn_drive.drive.model import DriveModel, static_state
 from exudyn_drive.files import write_atomic
 from exudyn_drive.multibody.ffrf.run import run_ffrf
@@ -45,11 +47,18 @@ CONNECTOR_GROUPS = {"clutches": ("disc_clutch", "claw_clutch"), "bearings B1, B2
 LOAD_GROUPS = {"gear mesh": "mesh_", "creep": "creep_"}
 
 
-def tangent_by_item(model: DriveModel, progress=print) -> tuple[dict[str, np.ndarray], np.ndarray, dict]:
-    """The tangent stiffness at the FFRF's static equilibrium and its parts by item; the basis V; the FFRF bodies."""
+def tangent_by_item(model: DriveModel, progress=print, turn: float = 0.0) -> tuple[dict[str, np.ndarray], np.ndarray, dict]:
+    """The tangent stiffness at the FFRF's static equilibrium and its parts by item; the basis V; the FFRF bodies.
+
+    ``turn`` [rad]: the drive rolled rigidly first (the rotor turned by ``turn``, the wheel side in the gear ratio)."""
     b = static_drive(model)
     V = ritz_basis(model, b.bodies)
-    T = StaticTangent(b, V)
+    psi = model.rigid_mode
+    q0 = model.static_state + turn / psi[dofs.index("phi_6")] * psi
+    gauge = np.zeros(6)
+    gauge[3] = q0[dofs.index(f"phi_{dofs.WHEEL_NODES[0]}")]
+    b.mbs.SetObjectParameter(b.items.objects["static_gauge"], "offset", gauge.tolist())
+    T = StaticTangent(b, V, q0=q0)
     eta = np.zeros(V.shape[1])
     J, Q0, xs = T.linear_part(eta)
     eta = np.linalg.solve(T.force_stiffness(J, xs) + T.curvature(eta), Q0)  # one Newton step to the equilibrium
@@ -97,6 +106,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=0.02, help="simulated time of the small fault [s] (default 0.02)")
     ap.add_argument("--out", type=Path, default=Path("out/ffrf_load_stiffness"))
+    ap.add_argument("--turn", type=float, default=None,
+                    help="also the tangent with the drive rolled by this rotor angle [rad] (invariance; 6 minutes more)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     model, low = paper_case(), paper_case(s0=0.25 * paper_case().s0)
@@ -129,6 +140,14 @@ def main() -> None:
         miss = reference_miss(model, bodies, t, ffrf, dK)
         lines.append(f"| {label} | " + " | ".join(f"{x:.2e}" for x in miss) + " |")
         print(f"  {label:40s}", "  ".join(f"{x:.2e}" for x in miss), flush=True)
+    if args.turn is not None:  # a rigid rolling of the drive must not change the static tangent
+        R1, _, _ = tangent_by_item(model, turn=args.turn)
+        R4, _, _ = tangent_by_item(low, turn=args.turn)
+        G_turned = (R1["total"] - R4["total"]) / (1.0 - ratio)
+        lines += ["", f"Rolled rigidly by {args.turn:g} rad (rotor): K_t at the data's load changes by "
+                  f"{np.abs(R1['total'] - K1['total']).max() / np.abs(K1['total']).max():.1e} of its largest entry, "
+                  f"G by {np.abs(G_turned - G['total']).max() / np.abs(G['total']).max():.1e} of its largest entry"]
+        print(lines[-1])
     lines += ["", f"({time.perf_counter() - t0:.0f} s)"]
     args.out.mkdir(parents=True, exist_ok=True)
     write_atomic(args.out / "report.md", "\n".join(lines) + "\n")
