@@ -82,7 +82,8 @@ def test_non_lateral_modes_at_0rpm() -> None:
     # unsupported axial and torsional rigid-body modes
     assert np.sum(other < 1.0) == 2
     # the torsional mode of the two discs against each other (650.407 rad/s, the exact solution below)
-    assert np.min(np.abs(other - _exact_torsion_mode())) / _exact_torsion_mode() < 1e-6
+    exact = _exact_torsion_mode()
+    assert np.min(np.abs(other - exact)) / exact < 1e-6
 
 
 def _exact_torsion_mode() -> float:

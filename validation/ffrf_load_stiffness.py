@@ -25,20 +25,18 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from exudyn_drive.api import paper_case
-from exudyn_drive.crosscheck.ffrf_reference import comparison_system, ritz_basis
+from exudyn_drive.crosscheck.ffrf_reference import ritz_basis
 from exudyn_drive.crosscheck.ffrf_tangent import StaticTangent, static_drive
-from exudyn_drive.crosscheck.validate_ffrf import PAPER_SIGNALS, SMALL_SCALE, dynamic_signals
+from exudyn_drive.crosscheck.validate_ffrf import PAPER_SIGNALS, dynamic_signals, reference_signals, small_deviation
 from exudyn_drive.drive import dofs
-from exudyn_drive.drive.model import DriveModel, static_state
+from exudyn_drive.drive.model import DriveModel
 from exudyn_drive.files import write_atomic
-from exudyn_drive.multibody.ffrf.run import run_ffrf
-from exudyn_drive.reference.exact import propagate_exact
+from exudyn_drive.multibody.ffrf.steady import at_rest
 
 CONNECTOR_GROUPS = {"clutches": ("disc_clutch", "claw_clutch"), "bearings B1, B2": ("bearing_B1", "bearing_B2"),
                     "silent blocks": ("silent_block_A", "silent_block_B", "silent_block_C"),
@@ -55,9 +53,10 @@ def tangent_by_item(model: DriveModel, progress=print, turn: float = 0.0) -> tup
     V = ritz_basis(model, b.bodies)
     psi = model.rigid_mode
     q0 = model.static_state + turn / psi[dofs.index("phi_6")] * psi
-    gauge = np.zeros(6)
-    gauge[3] = q0[dofs.index(f"phi_{dofs.WHEEL_NODES[0]}")]
-    b.mbs.SetObjectParameter(b.items.objects["static_gauge"], "offset", gauge.tolist())
+    if turn:  # as static_drive places it at the static state
+        at_rest(b, q0)
+        b.mbs.Assemble()
+        b.hub.pre_step(b.mbs, 0.0)
     T = StaticTangent(b, V, q0=q0)
     eta = np.zeros(V.shape[1])
     J, Q0, xs = T.linear_part(eta)
@@ -79,27 +78,11 @@ def tangent_by_item(model: DriveModel, progress=print, turn: float = 0.0) -> tup
     return parts, V, b.bodies
 
 
-def small_fault(model: DriveModel, t_end: float, h: float = 1e-5) -> tuple[np.ndarray, dict]:
-    """The FFRF's small fault at the data's load, scaled back (as check (b) at h)."""
-    fault = run_ffrf(model, t_end=t_end, h=h, torque_scale=SMALL_SCALE)
-    steady = run_ffrf(model, t_end=t_end, h=h, fault=False)
-    n = min(fault.t.size, steady.t.size)
-    dq = (fault.q[:, :n] - steady.q[:, :n]) / SMALL_SCALE
-    dqd = (fault.qd[:, :n] - steady.qd[:, :n]) / SMALL_SCALE
-    return fault.t[:n], dynamic_signals(model, fault.t[:n], dq, dqd)
-
-
-def reference_miss(model: DriveModel, bodies, t, ffrf: dict, dK: np.ndarray | None) -> list[float]:
+def reference_miss(model: DriveModel, bodies, t, ffrf: dict, t_end: float, dK: np.ndarray | None) -> list[float]:
     """Max |FFRF - reference| / peak of the reference per paper signal, the reference's K plus dK."""
-    system = comparison_system(model, "linear", bodies)
-    if dK is not None:
-        system = replace(system, K=system.K + dK)
-        system = replace(system, y0=static_state(system.M, system.K, system.f_static, system.rigid_mode))
-    ref = propagate_exact(system, float(t[-1]), float(t[1] - t[0]))
-    q, qd = system.basis @ ref.y, system.basis @ ref.yd
-    n = min(q.shape[1], t.size)
-    sig = dynamic_signals(model, t[:n], q[:, :n] - q[:, :1], qd[:, :n])
-    return [float(np.abs(ffrf[k][:n] - sig[k]).max() / np.abs(sig[k]).max()) for k in PAPER_SIGNALS]
+    t_ref, sig = reference_signals(model, bodies, t_end, float(t[1] - t[0]), dK)
+    n = min(t_ref.size, t.size)
+    return [float(np.abs(ffrf[k][:n] - sig[k][:n]).max() / np.abs(sig[k][:n]).max()) for k in PAPER_SIGNALS]
 
 
 def main() -> None:
@@ -129,7 +112,8 @@ def main() -> None:
              "Check (b) at the data's load (FFRF small fault at h = 1e-5 s, scaled back) against its reference "
              "with G, or one item's part of it, added to K (max |difference| / peak):", "",
              "| reference | " + " | ".join(PAPER_SIGNALS) + " |", "|---|" + "---:|" * len(PAPER_SIGNALS)]
-    t, ffrf = small_fault(model, args.t_end)
+    t, dq, dqd, _, _ = small_deviation(model, args.t_end, 1e-5, 1e-4)  # check (b) at h = 1e-5 s
+    ffrf = dynamic_signals(model, t, dq, dqd)
     groups = [*CONNECTOR_GROUPS, *LOAD_GROUPS]
     rest = G["all"] - sum(G[name] for name in groups)  # the motor torque and the bodies' own forces
     rows = [("as check (b): no load stiffness", None), ("+ G (all items)", G["total"])]
@@ -137,7 +121,7 @@ def main() -> None:
     rows += [("+ gear mesh and bearings B1, B2 together", G["gear mesh"] + G["bearings B1, B2"]),
              ("+ the rest alone (motor torque, bodies)", rest)]
     for label, dK in rows:
-        miss = reference_miss(model, bodies, t, ffrf, dK)
+        miss = reference_miss(model, bodies, t, ffrf, args.t_end, dK)
         lines.append(f"| {label} | " + " | ".join(f"{x:.2e}" for x in miss) + " |")
         print(f"  {label:40s}", "  ".join(f"{x:.2e}" for x in miss), flush=True)
     if args.turn is not None:  # a rigid rolling of the drive must not change the static tangent

@@ -27,7 +27,7 @@ from ..drive import dofs
 from ..drive.model import DriveModel
 from ..multibody.ffrf.builder import FFRFDriveBuilder, steady_torque
 from ..multibody.ffrf.options import FFRFOptions
-from ..multibody.ffrf.steady import apply_state, initial_state
+from ..multibody.ffrf.steady import at_rest, initial_state
 from ..multibody.options import BuildOptions
 
 EPS = 1e-6  # finite-difference step of J and df/deta (eta: m, rad, modal units)
@@ -46,11 +46,7 @@ def static_drive(model: DriveModel, loaded: bool = True) -> FFRFDriveBuilder:
                          torque=torque, backlash=False, creep="linear")
     b.build()
     mbs.Assemble()
-    q0 = model.static_state if loaded else np.zeros(dofs.N_DOF)
-    apply_state(mbs, {n: (c, 0.0 * v) for n, (c, v) in initial_state(b, q0).items()})
-    gauge = np.zeros(6)
-    gauge[3] = q0[dofs.index(f"phi_{dofs.WHEEL_NODES[0]}")]
-    mbs.SetObjectParameter(b.items.objects["static_gauge"], "offset", gauge.tolist())
+    at_rest(b, model.static_state if loaded else np.zeros(dofs.N_DOF))
     mbs.Assemble()
     b.hub.pre_step(mbs, 0.0)
     return b
@@ -112,16 +108,17 @@ class StaticTangent:
 
     def curvature(self, eta: np.ndarray) -> np.ndarray:
         """-d^2 (f . x(eta)) / deta^2 with f held at eta: the chart's share (only coordinates x depends on nonlinearly)."""
-        m, f = eta.size, self.forces(self.coordinates(eta))
+        m, x0 = eta.size, self.coordinates(eta)
+        f = self.forces(x0)
 
         def phi(e):
             return float(f @ self.coordinates(e))
 
-        x0, E = self.coordinates(eta), np.eye(m) * EPS_CURVATURE
-        bent = [k for k in range(m) if np.abs(self.coordinates(eta + E[k]) + self.coordinates(eta - E[k])
-                                              - 2 * x0).max() > 1e-12]
+        E = np.eye(m) * EPS_CURVATURE
+        bent = {k for k in range(m) if np.abs(self.coordinates(eta + E[k]) + self.coordinates(eta - E[k])
+                                              - 2 * x0).max() > 1e-12}
         C = np.zeros((m, m))
-        for k in bent:
+        for k in sorted(bent):
             for j in range(m):
                 if j in bent and j < k:
                     continue

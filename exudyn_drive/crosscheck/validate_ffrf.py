@@ -28,7 +28,7 @@ import numpy as np
 
 from ..analysis.signals import derived_signals
 from ..drive import dofs
-from ..drive.model import DriveModel
+from ..drive.model import DriveModel, static_state
 from ..files import write_atomic
 from ..multibody.ffrf.run import run_ffrf
 from ..plots import PAPER_FIGURES
@@ -81,7 +81,7 @@ def check_steady(model: DriveModel, t_end: float, h: float, output_step: float, 
     return checks, r
 
 
-def _small_deviation(model: DriveModel, t_end: float, h: float, output_step: float, steady=None, **kw):
+def small_deviation(model: DriveModel, t_end: float, h: float, output_step: float, steady=None, **kw):
     """(t, dq, dqd, fault run, steady run): the small fault's deviation from steady rolling, scaled back."""
     fault = run_ffrf(model, t_end=t_end, h=h, output_step=output_step, torque_scale=SMALL_SCALE, **kw)
     if steady is None:
@@ -91,9 +91,13 @@ def _small_deviation(model: DriveModel, t_end: float, h: float, output_step: flo
             (fault.qd[:, :n] - steady.qd[:, :n]) / SMALL_SCALE, fault, steady)
 
 
-def _reference_signals(model: DriveModel, bodies, t_end: float, output_step: float):
-    """The small fault on the matrix model reduced on the FFRF's component modes: (t, signals)."""
+def reference_signals(model: DriveModel, bodies, t_end: float, output_step: float, dK: np.ndarray | None = None):
+    """The small fault on the matrix model reduced on the FFRF's component modes: (t, signals); ``dK``: a stiffness
+    added to its K (the static state moved with it), as validation/ffrf_load_stiffness.py does."""
     system = comparison_system(model, "linear", bodies)
+    if dK is not None:
+        system = replace(system, K=system.K + dK)
+        system = replace(system, y0=static_state(system.M, system.K, system.f_static, system.rigid_mode))
     ref = propagate_exact(system, t_end, output_step)
     q_ref, qd_ref = system.basis @ ref.y, system.basis @ ref.yd
     return ref.t, dynamic_signals(model, ref.t, q_ref - q_ref[:, :1], qd_ref)
@@ -113,18 +117,18 @@ def check_small(model: DriveModel, t_end: float, h: float, output_step: float, s
     matrix model about the unloaded one, so their difference has a part of first order in the static load. It is
     measured by the same check at a second load (s0 / 4: the static turn 9.6 instead of 21.5 mrad on the default
     data) and removed by linear extrapolation in the static turn; the gate applies to the extrapolated miss."""
-    runs = {hh: _small_deviation(model, t_end, hh, output_step, steady, **kw)
+    runs = {hh: small_deviation(model, t_end, hh, output_step, steady, **kw)
             for hh, steady in ((h, steady_h), (h / 2, None))}
     bodies = runs[h][3].drive.bodies
-    t_ref, s_ref = _reference_signals(model, bodies, t_end, output_step)
+    t_ref, s_ref = reference_signals(model, bodies, t_end, output_step)
     n = min(t_ref.size, runs[h][0].size, runs[h / 2][0].size)
     t = runs[h][0][:n]
     s_ref = {k: v[:n] for k, v in s_ref.items()}
     s1 = dynamic_signals(model, t, runs[h][1][:, :n], runs[h][2][:, :n])
     s2 = dynamic_signals(model, t, runs[h / 2][1][:, :n], runs[h / 2][2][:, :n])
     low = DriveModel.build(model.params, s0=model.s0 * LOW_LOAD_S0, speed=model.speed)
-    t_lo, dq_lo, dqd_lo, f_lo, _ = _small_deviation(low, t_end, h, output_step, **kw)
-    tr_lo, sr_lo = _reference_signals(low, f_lo.drive.bodies, t_end, output_step)
+    t_lo, dq_lo, dqd_lo, f_lo, _ = small_deviation(low, t_end, h, output_step, **kw)
+    tr_lo, sr_lo = reference_signals(low, f_lo.drive.bodies, t_end, output_step)
     m = min(t_lo.size, tr_lo.size)
     s_lo = dynamic_signals(low, t_lo[:m], dq_lo[:, :m], dqd_lo[:, :m])
     turn, turn_lo = static_turn(model), static_turn(low)

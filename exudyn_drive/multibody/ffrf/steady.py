@@ -129,6 +129,16 @@ def initial_state(builder, q: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndar
     return out
 
 
+def at_rest(builder, q: np.ndarray) -> None:
+    """The static build (``static=True``) at rest at the paper state q, its torsion gauge holding the wheelset's
+    rolling angle there (call Assemble() afterwards)."""
+    mbs = builder.mbs
+    apply_state(mbs, {n: (c, 0.0 * v) for n, (c, v) in initial_state(builder, q).items()})
+    offset = np.zeros(6)
+    offset[3] = q[dofs.index(f"phi_{dofs.WHEEL_NODES[0]}")]
+    mbs.SetObjectParameter(builder.items.objects["static_gauge"], "offset", offset.tolist())
+
+
 def apply_state(mbs, state: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
     """Set the nodes' initial coordinates and velocities (call Assemble() afterwards)."""
     for n, (c, v) in state.items():

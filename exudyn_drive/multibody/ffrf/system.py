@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...drive import dofs
 from ...drive.model import DriveModel
 from ..options import BuildOptions
 from ..assembled import ExudynDrive
@@ -21,7 +20,7 @@ from .builder import FFRFDriveBuilder, fault_torque, rolling_spins, steady_torqu
 from .options import SPECTRAL_RADIUS, FFRFOptions
 from .paper_map import paper_coordinates
 from .relative_equilibrium import relative_equilibrium, rolling_kinematics
-from .steady import apply_state, current_state, initial_state
+from .steady import apply_state, at_rest, current_state, initial_state
 
 # the static configuration by dynamic relaxation: chunks of RELAX_S at the step RELAX_H, all damping x RELAX_DAMPING,
 # until the mesh force moves less than RELAX_TOL (relative) over the second half of a chunk
@@ -113,10 +112,7 @@ def static_configuration(model: DriveModel, options: BuildOptions, q_start: np.n
                          damping_factor=RELAX_DAMPING)
     b.build()
     mbs.Assemble()
-    apply_state(mbs, {n: (c, 0.0 * v) for n, (c, v) in initial_state(b, q_start).items()})  # at rest
-    off = np.zeros(6)
-    off[3] = q_start[dofs.index(f"phi_{dofs.WHEEL_NODES[0]}")]  # the gauge holds the chain where it starts
-    mbs.SetObjectParameter(b.items.objects["static_gauge"], "offset", off.tolist())
+    at_rest(b, q_start)  # the gauge holds the chain where it starts
     mbs.SetPreStepUserFunction(b.hub.pre_step)
     mbs.SetPostStepUserFunction(b.hub.post_step)
     mbs.Assemble()
