@@ -157,9 +157,11 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
 
     ``delay`` after the run says it starts: at once the interrupt usually lands in the Exudyn build
     (status 130), 2 s later usually in the time integration, which it ends after the current step
-    (status 1, an incomplete run); either outcome is checked in full."""
+    (status 1, an incomplete run); either outcome is checked in full. The run is 1 s of simulated time
+    (about 14 s of integration here, 5 times the delay), so that finishing before the interrupt (status 0)
+    is a failure: an ignored Ctrl-C."""
     out = tmp_path / "int"
-    p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "0.2", "--no-figures",
+    p = subprocess.Popen([sys.executable, "-m", "exudyn_drive.cli", "run", "--t-end", "1.0", "--no-figures",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          preexec_fn=sigint_default_in_child)
     line = p.stdout.readline()  # printed just before the simulation starts
@@ -169,17 +171,14 @@ def test_sigint_stops_a_run_without_a_partial_file(tmp_path, delay):
     _, err = p.communicate(timeout=300)
     if p.returncode == 130:
         assert "interrupted" in err and not (out / "sensors.csv").exists() and not (out / "summary.json").exists()
-    else:  # 1: stopped early, what was computed is written; 0: a fast machine finished first
-        assert p.returncode in (0, 1), (p.returncode, err[-500:])
+    else:  # 1: stopped early, what was computed is written
+        assert p.returncode == 1, (p.returncode, err[-500:])
         assert (out / "sensors.csv").exists(), (p.returncode, err[-800:], sorted(os.listdir(out)) if out.exists() else None)
         lines = (out / "sensors.csv").read_text().splitlines()
         assert all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
         summary = json.loads((out / "summary.json").read_text())
-        assert summary["complete"] is (p.returncode == 0) and summary["samples"] == len(lines) - 1
-        if summary["complete"]:
-            assert summary["samples"] == 2001
-        else:
-            assert summary["samples"] < 2001 and summary["message"]
+        assert summary["complete"] is False and summary["samples"] == len(lines) - 1
+        assert 1 < summary["samples"] < 10001 and "interrupt" in summary["message"]
     from exudyn_drive.files import is_own_name
 
     # no lock file, staging folder or temporary left (an interrupted first run leaves not even its folder)
