@@ -11,7 +11,7 @@ differ). Every case runs with one BLAS thread (threadpoolctl, when installed), a
 do and as the exact propagator does by itself (`reference.exact.BLAS_THREADS`);
 ``exact_full_10khz_blas_default`` repeats the exact run with the BLAS library's default.
 The scipy peers (`reference.scipy_peers`) run once each and not in ``quick`` mode. Every run in this
-process starts from scratch (`reference.cache` off); the sweep rows share the set-up between cases in
+process starts from scratch (`exudyn_drive.cache` off); the sweep rows share the set-up between cases in
 each worker as sweeps do, ``sweep_400_2_workers_unshared`` does not.
 """
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 from .analysis.modes import damped_modes
 from .api import paper_case, simulate
 from .drive.model import DriveModel
-from .reference import cache
+from . import cache
 
 EXUDYN_ACCURATE_H = 1.25e-6  # s: the largest halving of 1e-5 s with the gear-force error below 1e-4 (measured)
 SCIPY_RUNS = [("Radau", 1e-6), ("Radau", 1e-8), ("BDF", 1e-6), ("BDF", 1e-8), ("LSODA", 1e-6), ("LSODA", 1e-8),

@@ -9,7 +9,7 @@ import exudyn_drive
 PACKAGE = Path(exudyn_drive.__file__).parent
 # lower numbers are lower layers; a module may import its own layer or lower ones
 LAYERS = {
-    "errors": 0, "files": 0, "parameters": 0, "fe": 0,
+    "errors": 0, "files": 0, "parameters": 0, "fe": 0, "cache": 0,
     "drive": 1,
     "analysis": 2,
     "plots": 3, "results": 3,

@@ -1,4 +1,4 @@
-"""The set-up a sweep's cases share (studies/shared.py, reference/cache.py) changes no result.
+"""The set-up a sweep's cases share (studies/shared.py, exudyn_drive/cache.py) changes no result.
 
 The reference throughout is the same computation without sharing: `DriveModel.build` for the
 drive, `evaluate_load_unshared` for a case, `reference.cache.disabled()` for the propagator, and
@@ -14,7 +14,7 @@ import pytest
 from exudyn_drive.drive.gear import BACK_FLANK, CONTACT, GAP, mesh_regime
 from exudyn_drive.drive.model import DriveModel
 from exudyn_drive.drive.ops import SCALAR
-from exudyn_drive.reference import cache
+from exudyn_drive import cache
 from exudyn_drive.reference.exact import ExactPropagator
 from exudyn_drive.reference.hermite import outside, regime_scalar
 from exudyn_drive.reference.run import build_system

@@ -6,16 +6,13 @@ the modal projection V^T c_G of the mesh vector.
 """
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
 import scipy.linalg as sl
 
+from .. import cache
 from ..drive import dofs
 from ..drive.model import DriveModel
 from ..errors import DriveInputError
-
-_MODES_CACHE: dict[bytes, np.ndarray] = {}
 
 
 def master_modes(model: DriveModel, m: int) -> np.ndarray:
@@ -26,22 +23,15 @@ def master_modes(model: DriveModel, m: int) -> np.ndarray:
     """
     if not 1 <= m <= dofs.N_DOF:
         raise DriveInputError(f"modes m = {m}: expected 1 <= m <= {dofs.N_DOF}")
-    key = _digest(model.K, model.M)
-    if key not in _MODES_CACHE:
-        if len(_MODES_CACHE) > 32:
-            _MODES_CACHE.clear()
-        _MODES_CACHE[key] = sl.eigh(model.K, model.M)[1]  # all modes: faster than a subset here
-    return _MODES_CACHE[key][:, :m].copy()
+    V = cache.cached("master_modes", cache.digest(model.K, model.M), lambda: _all_modes(model.K, model.M))
+    return V[:, :m].copy()
 
 
-def _digest(*arrays: np.ndarray) -> bytes:
-    """SHA-1 of the arrays' shapes and bytes (hashed in place, not copied)."""
-    h = hashlib.sha1()
-    for x in arrays:
-        a = np.ascontiguousarray(x, dtype=float)
-        h.update(repr(a.shape).encode())
-        h.update(a.reshape(-1).view(np.uint8))
-    return h.digest()
+def _all_modes(K: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """Every undamped mode of (K, M), M-orthonormal, read-only (shared); all: faster than a subset here."""
+    V = sl.eigh(K, M)[1]
+    V.setflags(write=False)
+    return V
 
 
 def error_39(q: np.ndarray, q_m: np.ndarray, floor: float = 1e-3) -> dict[str, float]:

@@ -38,7 +38,7 @@ import numpy as np
 import scipy.linalg as sl
 
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
-from . import cache
+from .. import cache
 from .hermite import HERMITE_SAMPLES_PY, marked, outside, regime_scalar
 from .leaf import LeafSolver
 from .system import PiecewiseLinearSystem

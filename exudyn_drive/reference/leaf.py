@@ -24,7 +24,7 @@ from typing import Callable
 import numpy as np
 
 from ..drive.gear import CONTACT, GAP, MeshEvent
-from . import cache
+from .. import cache
 from .hermite import marked
 
 

@@ -7,7 +7,7 @@ on it; the mass matrix, the stiffnesses, the structural and coupling damping, th
 and the torque shape do not (they come from the parameters without the operating point). They
 are assembled once per parameter set and process and handed to every case's model; Omega G
 once per speed. The reference engine shares in the same way what follows from them
-(`reference.cache`: the modes of (K, M), and the transition matrices of a system that recurs,
+(`exudyn_drive.cache`: the modes of (K, M), and the transition matrices of a system that recurs,
 e.g. in a sweep over the fault phase alone). Every shared value is what the case would compute
 itself, bit for bit; ``sharing(False)`` turns all of it off (the benchmark's unshared row).
 """
@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..reference import cache
+from .. import cache
 
 # DriveModel's cached matrices that do not depend on the operating point (s0, speed, phase)
 SHARED = ("M", "K_subsystems", "B_subsystems", "K_couplings", "B_couplings", "K", "K_without_mesh",

@@ -2,11 +2,12 @@
 
 The cases of a sweep run one after the other in each worker, and much of their set-up does not
 change between them: the stiffness and mass matrices (the creep enters the damping only), hence
-the modes the exact propagator works in, and for a sweep over the fault phase alone even the
-regime matrices and their transition matrices. Each cached value is a deterministic function
-of the arrays it is keyed by (a SHA-1 of their bytes, shapes and dtypes), so a hit gives what
-recomputing would, bit for bit. `ENABLED = False` (or the block `disabled()`) recomputes
-everything, as a run did before; the benchmark's unshared sweep row uses it.
+the modes the exact propagator works in and a condensed model's master modes, and for a sweep
+over the fault phase alone even the regime matrices and their transition matrices. Each cached
+value is a deterministic function of the arrays it is keyed by (a SHA-1 of their bytes, shapes
+and dtypes), so a hit gives what recomputing would, bit for bit. `ENABLED = False` (or the block
+`disabled()`) recomputes everything, as a run did before; the benchmark's unshared sweep row
+uses it.
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ def digest(*items) -> bytes:
         if isinstance(x, np.ndarray):
             a = np.ascontiguousarray(x)
             h.update(repr((a.shape, a.dtype.str)).encode())
-            h.update(a.tobytes())
+            h.update(a.reshape(-1).view(np.uint8))  # hashed in place, not copied
         else:
             h.update(repr(x).encode())
         h.update(b"\0")
