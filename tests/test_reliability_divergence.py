@@ -49,6 +49,27 @@ def test_the_matrix_engine_stops_on_degenerate_data_with_the_reason(params, tmp_
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["complete"] is False
 
 
+
+def test_data_stiff_enough_for_the_finest_event_level_run_to_the_same_events(params):
+    """Guards against: a mesh stiffness the loader accepts (k_G = 2.4e15 N/m) put the propagator's base
+    interval at h / 2^20 or finer, and the event search divided by zero (a traceback from `run`). Now the
+    base interval is the finest level; reference: the same data at a 128 times finer output step, where
+    the base interval lies 7 levels higher and the event search refines below it as usual."""
+    from exudyn_drive.reference.exact import MAX_LEVEL, ExactPropagator
+    from exudyn_drive.reference.run import build_system
+
+    system = build_system(DriveModel.build(_with(params, "gear", "k_G", 2.4e15)), "backlash")
+    coarse = ExactPropagator(system, 1e-4)
+    assert coarse.base >= MAX_LEVEL  # the case this test is about
+    fine = ExactPropagator(system, 1e-4 / 128)
+    assert fine.base == coarse.base - 7 < MAX_LEVEL
+    a, b = coarse.run(0.004), fine.run(0.004)
+    assert a.complete and b.complete and a.events and len(a.events) == len(b.events)
+    for ea, eb in zip(a.events, b.events):
+        assert (ea.before, ea.after) == (eb.before, eb.after)
+        assert abs(ea.time - eb.time) < 1e-10
+
+
 def _circulatory(n_out_every=1, c=None):
     """Two unit masses, unit stiffness, and the follower coupling 0.5 (y2, -y1): a circulatory force.
 

@@ -89,7 +89,9 @@ class LeafSolver:
     def _block(self, level: int, s0: float) -> None:
         """Check the 2^q intervals of relative level level + q in [s0, s0 + 2^-level]; refine the marked ones."""
         rest = self.max_level - self.base - level
-        q = -(-rest // -(-rest // self.CHUNK))  # the remaining levels in near-equal blocks of at most CHUNK
+        # the remaining levels in near-equal blocks of at most CHUNK; none when the base interval is already
+        # at h / 2^MAX_LEVEL or finer (stiff or heavily damped data: the base interval is the finest level)
+        q = -(-rest // -(-rest // self.CHUNK)) if rest > 0 else 0
         n, length = 2**q, 2.0 ** -(level + q)
         i, marked, piece = 0, None, None
         while i < n:
