@@ -164,6 +164,24 @@ def test_sweeps_have_the_resource_bounds_of_run(tmp_path, capsys, monkeypatch, a
     assert not (tmp_path / "o").exists()
 
 
+
+@pytest.mark.parametrize("argv, message", [
+    (["sweep", "--speed-kmh", "300", "--s0", "0.005"], "option --speed-kmh: 300 km/h is outside the adhesion "
+     "characteristic of the data, expected 5 to 250 km/h"),
+    (["sweep", "--speed-kmh", "200", "2", "--s0", "0.005"], "option --speed-kmh: 2 km/h is outside"),
+    (["load-map", "--s0", "0.45"], "option --s0: 0.45 is outside the adhesion characteristic of the data, "
+     "expected 0 < s0 <= 0.3 (adhesion.creepage_max)"),
+    (["stability-map", "--speed-kmh", "300"], "option --speed-kmh: 300 km/h is outside"),
+])
+def test_a_sweep_outside_the_adhesion_characteristic_is_refused_before_it_starts(tmp_path, capsys, argv, message):
+    """Guards against: every case failed alike (exit 1, 'rerun to retry them', which cannot help) and an
+    output folder with an empty cases/ and a header-only results.csv was left. The range (5 to 250 km/h,
+    s0 up to 0.3) is the default data's adhesion characteristic (parameters/data/default_drive.toml)."""
+    assert main(argv + ["--no-progress", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "o").exists()
+
 def test_a_ctrl_c_ending_an_exudyn_case_stops_the_sweep_and_stores_no_case(tmp_path, capsys, monkeypatch):
     """Guards against: a Ctrl-C that ends an Exudyn solve early (the run keeps what it computed, marked
     'interrupted') stored as an incomplete case and reused by the next sweep as if the case diverged."""

@@ -38,7 +38,7 @@ from typing import Callable
 
 from ..errors import DriveInputError
 from ..files import clean_dead_leftovers, output_lock
-from .cases import Case, SweepConfig, case_id, case_spec, check_case
+from .cases import Case, SweepConfig, case_id, case_spec, check_case, check_in_characteristic
 from .executors import check_execution, completed, describe, make_executor
 from .limits import check_cases
 from .provenance import code_version
@@ -151,6 +151,7 @@ def run_sweep(cases: list[Case], config: SweepConfig, evaluate: Evaluator, out_d
     check_cases(len(cases))
     for c in cases:
         check_case(c)
+    check_in_characteristic(cases, config.overrides)
     if max_cases is not None and max_cases < 0:
         raise DriveInputError(f"option --max-cases = {max_cases}: expected a non-negative integer")
     if executor is None:
