@@ -62,6 +62,9 @@ def test_animate_writes_non_blank_frames_and_a_gif_without_a_screen(tmp_path):
     (["animate", "--mode", "999"], "option --mode = 999"),
     (["run", "--set", "timeIntegration.newton.relativeTolerence=1e-8"], "did you mean 'timeIntegration.newton.relativeTolerance'"),
     (["run", "--set", "nonsense"], "expected FIELD=VALUE"),
+    # Exudyn checks this range only when the solve starts (was a traceback; found by a fuzzing review)
+    (["run", "--t-end", "0.002", "--set", "parallel.numberOfThreads=100000"],
+     "Exudyn refused them: simulationSettings.numberOfThreads is out of range(1..1024)"),
     (["run", "--engine", "matrix", "--solution-file"], "option --solution-file"),
 ])
 def test_bad_workbench_input_is_one_line_and_writes_nothing(tmp_path, args, message):

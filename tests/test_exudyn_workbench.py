@@ -102,6 +102,8 @@ def test_simulation_settings_as_a_dict_and_their_errors(model):
         run_exudyn(model, t_end=0.002, simulation_settings={"timeIntegration.endTime": 1.0})
     with pytest.raises(DriveInputError, match="is a group of settings"):
         run_exudyn(model, t_end=0.002, simulation_settings={"timeIntegration.newton": 1})
+    with pytest.raises(DriveInputError, match="spectral_radius = -1: expected"):  # was Exudyn's ExudynValueError
+        run_exudyn(model, t_end=0.002, spectral_radius=-1)
     base = exu.SimulationSettings()
     base.timeIntegration.newton.relativeTolerance = 1e-7
     r = run_exudyn(model, t_end=0.002, simulation_settings=base)  # the caller's object as the base

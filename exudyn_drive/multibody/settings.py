@@ -94,6 +94,9 @@ def solver_settings(t_end: float, h: float, output_step: float, spectral_radius:
     """The settings of one run: the drive's defaults, or the caller's SimulationSettings, then a dict of changes."""
     import exudyn as exu
 
+    if not (isinstance(spectral_radius, (int, float)) and 0.0 <= spectral_radius <= 1.0):
+        raise DriveInputError(f"spectral_radius = {spectral_radius!r}: expected the generalized-alpha spectral "
+                              "radius, a number from 0 to 1")
     base, changes = None, None
     if isinstance(simulation_settings, exu.SimulationSettings):
         base = simulation_settings

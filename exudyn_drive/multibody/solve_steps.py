@@ -124,6 +124,9 @@ def _solve(drive: ExudynDrive, sim, verbose: bool) -> tuple[bool, str]:
             with quiet:
                 ok = bool(drive.mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha,
                                                  storeSolver=True))
+        except exu.ExudynValueError as e:  # a setting out of Exudyn's range (checked when the solve starts)
+            why = str(e).splitlines()[0].split(" [Python file")[0]  # without where in our code Exudyn was called
+            raise DriveInputError(f"simulation settings: Exudyn refused them: {why}") from None
         except exu.SolverError as e:  # Newton failed, the step could not be completed
             return False, f"Exudyn solver failed: {e}; " + " ".join(buf.getvalue().split())[-300:]
         except exu.ModelError as e:  # raised in a Python user function: a bug, unless Ctrl-C arrived there
