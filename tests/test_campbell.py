@@ -171,6 +171,7 @@ def test_tooth_numbers_decide_the_gear_mesh_line(params):
     (["200", "100", "10"], "expected MIN < MAX"),
     (["0", "250", "1"], "--speed-kmh N = 1"),
     (["0", "250", "4.5"], "--speed-kmh N = 4.5"),
+    (["50", "100", "100000000"], "--speed-kmh N = 1e+08: expected an integer number of speeds from 2 to 2000"),  # was not bounded: ran for ever
     (["0", "300", "10"], "adhesion.speed_max"),
     (["0", "4", "10"], "adhesion.speed_min"),
 ])

@@ -42,6 +42,7 @@ from ..fe.modal import Modes, classify_whirl, orbit_kappa, rotor_modes
 from ..parameters.schema import DriveParameters
 
 DEFAULT_SPEED_RANGE_KMH = (0.0, 250.0, 50)  # MIN, MAX, N; the start is lifted to adhesion.speed_min
+MAX_SPEEDS = 2000  # speeds of one diagram (each a damped eigenvalue solve of the 187-DOF drive)
 DEFAULT_F_MAX_HZ = 500.0   # branches: the oscillatory modes below this at the first speed
 DEFAULT_ZETA_MAX = 0.2     # lightly damped: zeta < 0.2, amplification factor 1 / (2 zeta) > 2.5 (API 684)
 WHIRL_SHARE = 0.5          # a whirl of a shaft: its bending holds >= half of the modal kinetic energy
@@ -127,8 +128,9 @@ def speed_grid(params: DriveParameters, speed_min_kmh: float, speed_max_kmh: flo
             raise DriveInputError(f"option {option} {name} = {_text(x)}: expected a finite speed >= 0 km/h")
     if not speed_min_kmh < speed_max_kmh:
         raise DriveInputError(f"option {option} MIN = {speed_min_kmh:g}, MAX = {speed_max_kmh:g}: expected MIN < MAX")
-    if not (isinstance(n, (int, float)) and math.isfinite(n) and float(n).is_integer() and n >= 2):
-        raise DriveInputError(f"option {option} N = {_text(n)}: expected an integer number of speeds >= 2")
+    if not (isinstance(n, (int, float)) and math.isfinite(n) and float(n).is_integer() and 2 <= n <= MAX_SPEEDS):
+        raise DriveInputError(f"option {option} N = {_text(n)}: expected an integer number of speeds from 2 to "
+                              f"{MAX_SPEEDS} (each is a damped eigenvalue solve of the drive)")
     if speed_max_kmh > hi + 1e-9:
         raise DriveInputError(f"option {option} MAX = {speed_max_kmh:g} km/h: above the adhesion characteristic's "
                               f"range, expected <= {hi:g} km/h (adhesion.speed_max)")
