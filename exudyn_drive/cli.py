@@ -197,10 +197,13 @@ def cmd_condensation(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import format_table, run_bench, write_json
+    from .files import check_output_file
 
     if args.repeats is not None and not 1 <= args.repeats <= MAX_REPEATS:
         raise DriveInputError(f"option --repeats = {args.repeats}: expected a positive number of repeats, at most "
                               f"{MAX_REPEATS}")
+    if args.json:
+        check_output_file(args.json, "--json")
     print("benchmark (medians of repeated runs in this process; compare ratios, not seconds) ...", flush=True)
     result = run_bench(quick=args.quick, repeats=args.repeats, ffrf=not args.no_ffrf)
     print(format_table(result))

@@ -63,11 +63,13 @@ def _check(args: argparse.Namespace) -> None:
 
 
 def cmd_campbell(args: argparse.Namespace) -> int:
-    from .files import prepare_output_dir
+    from .files import check_output_file, prepare_output_dir
     from .parameters import load_parameters
     from .studies.campbell_files import write_campbell
 
     _check(args)
+    if args.json:
+        check_output_file(args.json, "--json")
     params = load_parameters(args.params)
     lo, hi, n = args.speed_range or DEFAULT_SPEED_RANGE_KMH
     speeds = speed_grid(params, lo, hi, n)

@@ -154,6 +154,20 @@ def test_every_command_has_its_bounds(tmp_path, capsys, monkeypatch, other, mess
     assert len(err) == 1 and message in err[0], err
 
 
+
+@pytest.mark.parametrize("command", [["bench", "--quick"], ["campbell", "--speed-kmh", "50", "100", "2", "--no-figures"]])
+@pytest.mark.parametrize("where, message", [("folder", "is a folder, expected a file name"),
+                                            ("missing/x.json", "does not exist")])
+def test_a_json_file_that_cannot_be_written_is_refused_before_the_work(tmp_path, capsys, command, where, message):
+    """Guards against: "[Errno 21] Is a directory" without the option's name, after 40 s of benchmarking or
+    with the Campbell CSVs already written (found by a fuzzing review)."""
+    (tmp_path / "folder").mkdir()
+    out = ["--out", str(tmp_path / "o")] if command[0] != "bench" else []
+    assert main(command + ["--json", str(tmp_path / where)] + out) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "option --json" in err[0] and message in err[0], err
+    assert not (tmp_path / "o").exists()
+
 def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
     """Guards against: --out "" silently meant the current folder."""
     r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "run", "--engine", "matrix", "--t-end", "0.001",

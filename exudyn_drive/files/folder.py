@@ -17,6 +17,22 @@ def check_folder_name(out_dir: str | Path) -> Path:
     return Path(out_dir)
 
 
+
+def check_output_file(path: str | Path, option: str) -> Path:
+    """A file the command will write at its end (``option`` names it), checked before any work: not a
+    folder, and in a folder that exists and can be written (refused as an `OutputError` naming ``option``)."""
+    p = Path(path)
+    if isinstance(path, str) and not path.strip():
+        raise OutputError(f"option {option} '': expected a file name")
+    if p.is_dir():
+        raise OutputError(f"option {option} {str(p)!r}: is a folder, expected a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise OutputError(f"option {option} {str(p)!r}: the folder {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"option {option} {str(p)!r}: the folder {str(parent)!r} cannot be written")
+    return p
+
 def user_entries(folder: Path) -> list[str]:
     """The names in ``folder`` that are not the package's own lock or temporaries."""
     return [e.name for e in os.scandir(folder) if not is_own_name(e.name)]
