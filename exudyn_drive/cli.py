@@ -53,6 +53,8 @@ def _model(args: argparse.Namespace):
 def cmd_modes(args: argparse.Namespace) -> int:
     from .analysis.modes import modes_report
 
+    if args.count < 1:
+        raise DriveInputError(f"option --count = {args.count}: expected a positive number of modes")
     rep = modes_report(_model(args))
     if args.json:
         print(json.dumps(rep, indent=2))
@@ -181,6 +183,9 @@ def cmd_condensation(args: argparse.Namespace) -> int:
     for T in args.horizons:
         if not 0 < T < 1e3:
             raise DriveInputError(f"option --horizons: {T:g} s, expected a positive duration in s (below 1000 s)")
+        if T < 1e-4:
+            raise DriveInputError(f"option --horizons: {T:g} s, shorter than the output interval 1e-4 s; expected "
+                                  "at least one interval (the error (39) compares samples after t = 0)")
     if not args.accuracy > 0:
         raise DriveInputError(f"option --accuracy = {args.accuracy:g}: expected a positive error (39)")
     from .studies.limits import check_run_resources

@@ -141,6 +141,8 @@ def test_the_memory_limit_follows_the_machine_and_can_be_set(monkeypatch):
 
 @pytest.mark.parametrize("other, message", [
     (["condensation", "--horizons", "999"], "options --t-end = 999 and --rate = 10000: about"),
+    (["condensation", "--horizons", "5e-5"], "option --horizons: 5e-05 s, shorter than the output interval"),
+    (["modes", "--count", "-5"], "option --count = -5: expected a positive number of modes"),
     (["bench", "--repeats", "1000000"], "option --repeats = 1000000: expected a positive number of repeats, at most 100"),
     (["validate", "--t-end", "900"], "option --h (default 1e-05 s): 9e+07 integration steps in t_end = 900 s, the "
                                      "limit is 1e+07 steps"),
@@ -148,7 +150,7 @@ def test_the_memory_limit_follows_the_machine_and_can_be_set(monkeypatch):
 ])
 def test_every_command_has_its_bounds(tmp_path, capsys, monkeypatch, other, message):
     monkeypatch.setenv("EXUDYN_DRIVE_MEMORY_LIMIT", "2G")
-    argv = other + (["--out", str(tmp_path / "o")] if other[0] != "bench" else [])
+    argv = other + (["--out", str(tmp_path / "o")] if other[0] not in ("bench", "modes") else [])
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err

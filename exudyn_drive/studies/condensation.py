@@ -8,6 +8,7 @@ from typing import Callable
 from ..analysis.condensation import error_39
 from ..api import simulate
 from ..drive.model import DriveModel
+from ..errors import DriveInputError
 from ..files import save_figure_atomic, write_atomic
 from .mapplot import pyplot
 
@@ -21,6 +22,10 @@ def condensation_errors(model: DriveModel, modes=DEFAULT_MODES, horizons=(0.05, 
     Full and condensed models on the matrix engine's exact propagator, output every ``output_step`` [s];
     the error (39) compares the 187 coordinates q of both.
     """
+    for T in horizons:
+        if not T >= output_step:
+            raise DriveInputError(f"horizons: T = {T:g} s, shorter than the output interval {output_step:g} s; "
+                                  "expected at least one interval (the error (39) compares samples after t = 0)")
     t_end = max(horizons)
     full = simulate(model, "matrix", "linear", t_end=t_end, output_step=output_step)
     rows = []
