@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import signal
 import sys
 from pathlib import Path
@@ -248,8 +249,18 @@ def _add_run(sub) -> None:
     sp.set_defaults(func=cmd_run)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with negative numbers in exponent form (``--h -1e-5``) taken as values, as ``-1`` and
+    ``-0.5`` are (Python 3.11's argparse took them for options: "expected one argument"); no option of
+    the command looks like a negative number."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="exudyn-drive", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="exudyn-drive", description=__doc__.splitlines()[0])
     ap.add_argument("--debug", action="store_true",
                     help="show the traceback of a refused input instead of the one-line message")
     sub = ap.add_subparsers(dest="command", required=True)

@@ -115,6 +115,9 @@ OPTIONS = [  # run options beyond the resource bounds, each named with its limit
     (["--h", "1e-10", "--rate", "1e6", "--t-end", "1e-4"], "option --h = 1e-10: below the smallest time step, the limit is 1e-09 s"),
     (["--t-end", "nan"], "option --t-end = nan: expected a positive duration"),
     (["--rate", "inf"], "option --rate = inf: expected a positive output rate"),
+    # a negative number in exponent form is the option's value (argparse took it for an option)
+    (["--engine", "matrix", "--solver", "implicit", "--h", "-1e-5"], "option --h = -1e-05: expected a time step"),
+    (["--t-end", "-inf"], "option --t-end = -inf: expected a positive duration"),
 ]
 
 
