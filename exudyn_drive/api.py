@@ -7,9 +7,14 @@ modes of the condensed model (matrix engine; None = all 187 coordinates).
 """
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+
+from .drive import dofs
 from .drive.model import DriveModel
 from .errors import DriveInputError
-from .parameters import data_file, load_parameters
+from .parameters import DriveParameters, data_file, load_parameters
 from .results import RunResult
 
 ENGINES = ("exudyn", "matrix")
@@ -35,6 +40,29 @@ def check_engine_options(engine: str, options: dict) -> None:
                               f"{ENGINE_OPTIONS[engine]}")
 
 
+def check_run_arguments(engine: str, t_end, output_step, options: dict) -> None:
+    """Refuse, naming the argument, a time that is not a positive number, a number of master modes that is not
+    an integer from 1 to 187, and a time step h the run would not use (the exact solver) or could not (longer
+    than output_step), before anything is built."""
+    times = {"t_end": t_end, "output_step": output_step, **({"h": options["h"]} if options.get("h") is not None
+                                                              else {})}
+    for name, x in times.items():
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) or not np.isfinite(x) \
+                or x <= 0:
+            raise DriveInputError(f"{name} = {x!r}: expected a positive time in s")
+    modes = options.get("modes")
+    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, (int, np.integer))
+                              or not 1 <= modes <= dofs.N_DOF):
+        raise DriveInputError(f"modes = {modes!r}: expected an integer number of master modes from 1 to "
+                              f"{dofs.N_DOF}, or None (the full model)")
+    h = options.get("h")
+    if engine == "matrix" and h is not None and options.get("solver", "exact") == "exact":
+        raise DriveInputError(f"h = {h!r}: the exact propagator has no integration step; expected no h "
+                              "(or solver='implicit')")
+    if h is not None and h > output_step:
+        raise DriveInputError(f"h = {h:g} s: expected a time step at most output_step = {output_step:g} s")
+
+
 def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", t_end: float = 0.2,
              output_step: float = 1e-4, **options) -> RunResult:
     """Simulate the short circuit of ``model`` on one engine; the same `RunResult` either way.
@@ -45,6 +73,7 @@ def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", 
     "craig_bampton") and cb_modes, spectral_radius, track_events, sparse, q0 (`multibody.solve.run_exudyn`).
     """
     check_engine_options(engine, options)
+    check_run_arguments(engine, t_end, output_step, options)
     if engine == "matrix":
         from .reference.run import run_matrix
 
@@ -63,6 +92,7 @@ def simulate_signals(model: DriveModel, engine: str = "exudyn", mesh: str = "bac
     load map costs less), on Exudyn the `RunResult`.
     """
     check_engine_options(engine, options)
+    check_run_arguments(engine, t_end, output_step, options)
     if engine == "matrix":
         from .reference.run import solve_matrix
 
@@ -72,8 +102,20 @@ def simulate_signals(model: DriveModel, engine: str = "exudyn", mesh: str = "bac
 
 def paper_case(params=None, **changes) -> DriveModel:
     """The drive at the operating point of its data (the default data: the paper's s0 = 0.005, 200 km/h,
-    N0 = 1e5 N); ``changes`` are passed to `DriveModel.build` (s0, speed [m/s], phase)."""
-    params = params or load_parameters()
+    N0 = 1e5 N); ``params``: a `DriveParameters`, a parameter file's path, or None (the default data);
+    ``changes`` are passed to `DriveModel.build` (s0, speed [m/s], phase)."""
+    unknown = sorted(set(changes) - {"s0", "speed", "phase"})
+    if unknown:
+        raise DriveInputError(f"paper_case: unknown argument {unknown[0]!r}; expected s0, speed [m/s] or phase [rad]")
+    for key in ("s0", "speed"):
+        x = changes.get(key)
+        if x is not None and (isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer))):
+            raise DriveInputError(f"{key} = {x!r}: expected a number" + (" in m/s" if key == "speed" else ""))
+    if params is None or isinstance(params, (str, Path)):
+        params = load_parameters(params)
+    elif not isinstance(params, DriveParameters):
+        raise DriveInputError(f"params = {type(params).__name__}: expected DriveParameters (load_parameters), "
+                              "a parameter file's path or None")
     return DriveModel.build(params, **changes)
 
 

@@ -6,6 +6,7 @@ symbolic link loop, a device, a pipe, huge, nested too deeply), values that pars
 bounds, and output paths that cannot be used.
 """
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -206,3 +207,79 @@ def test_any_oserror_of_a_command_is_one_line_with_the_file_named(monkeypatch, c
     monkeypatch.setattr(cli, "cmd_params", io_failure)
     assert cli.main(["params"]) == 2
     assert capsys.readouterr().err.strip() == "exudyn-drive: error: /some/file.csv: Permission denied"
+
+
+# ---- the Python API: every refusal a DriveInputError naming the argument (found by a fuzzing review: these were
+# ValueError, TypeError, ZeroDivisionError or AttributeError from deep inside, or were run silently) ----
+
+API_RUNS = [
+    ({"output_step": 0}, "output_step = 0: expected a positive time in s"),
+    ({"output_step": float("nan")}, "output_step = nan: expected a positive time"),
+    ({"t_end": "0.1"}, "t_end = '0.1': expected a positive time"),
+    ({"t_end": None}, "t_end = None: expected a positive time"),
+    ({"solver": "implicit", "h": 0}, "h = 0: expected a positive time"),
+    ({"modes": 1.5}, "modes = 1.5: expected an integer number of master modes from 1 to 187"),
+    ({"modes": "full"}, "modes = 'full': expected an integer"),
+    ({"modes": True}, "modes = True: expected an integer"),  # was one master mode
+    ({"modes": 188}, "modes = 188: expected an integer"),  # was the full model, silently
+    ({"h": 1e-5}, "h = 1e-05: the exact propagator has no integration step"),  # was ignored
+    ({"solver": "implicit", "h": 1e-3}, "h = 0.001 s: expected a time step at most output_step = 0.0001 s"),
+]
+
+
+@pytest.mark.parametrize("kwargs, message", API_RUNS, ids=[repr(k) for k, _ in API_RUNS])
+def test_simulate_refuses_a_bad_argument_by_name(model, kwargs, message):
+    import exudyn_drive as ed
+    from exudyn_drive.errors import DriveInputError
+
+    with pytest.raises(DriveInputError, match="^" + re.escape(message)):
+        ed.simulate(model, "matrix", **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"phase": "foo"}, "phase = 'foo': expected the fault's phase"),
+    ({"phase": float("nan")}, "phase = nan: expected"),  # was accepted; the run then stopped 'state not finite'
+    ({"frob": 1}, "paper_case: unknown argument 'frob'"),
+    ({"speed": [55]}, "speed = [55]: expected a number in m/s"),
+    ({"params": 5}, "params = int: expected DriveParameters"),
+])
+def test_paper_case_refuses_a_bad_argument_by_name(kwargs, message):
+    import exudyn_drive as ed
+    from exudyn_drive.errors import DriveInputError
+
+    with pytest.raises(DriveInputError, match=re.escape(message)):
+        ed.paper_case(**kwargs)
+
+
+def test_paper_case_takes_a_parameter_file(tmp_path):
+    import exudyn_drive as ed
+
+    f = tmp_path / "p.toml"
+    f.write_text("[operating_point]\ns0 = 0.004\n")
+    assert ed.paper_case(str(f)).s0 == 0.004 and ed.paper_case(f).s0 == 0.004
+
+
+@pytest.mark.parametrize("args, kwargs, message", [
+    ((), {"overrides": [1]}, "overrides = [1]: expected a dict of sections"),
+    ((), {"overrides": {1: 2}}, "overrides = {1: 2}: expected a dict of sections"),
+    ((123,), {}, "parameter file 123: expected a path"),
+    ((), {"overrides": {"gear": {"k_G": {"value": 1e305, "unit": "MN/m"}}}},
+     "key 'gear.k_G' = 1e+305 MN/m: is beyond the floating-point range in N/m"),  # was reported as 'inf N/m'
+    ((), {"overrides": {"short_circuit": {"phase": {"value": 1, "unit": "m"}}}},
+     "unit 'm' is a length, expected an angle such as 'rad'"),
+])
+def test_load_parameters_refuses_a_bad_argument_in_one_line(args, kwargs, message):
+    from exudyn_drive.parameters import ParameterError, load_parameters
+
+    with pytest.raises(ParameterError) as e:
+        load_parameters(*args, **kwargs)
+    assert message in str(e.value) and len(str(e.value).splitlines()) == 1, str(e.value)
+
+
+def test_load_parameters_takes_numpy_numbers_and_tuples():
+    import numpy as np
+
+    from exudyn_drive.parameters import load_parameters
+
+    p = load_parameters(overrides={"gear": {"k_G": np.int64(2_000_000_000)}})
+    assert p.gear.k_G == 2e9

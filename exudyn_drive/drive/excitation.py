@@ -33,6 +33,10 @@ class ShortCircuitTorque:
         M_steady = 2.0 * mu0 * op.N0 * p.wheel_rail.r * g.r_P / g.r_G  # omega_W / omega_M = r_P / r_G
         M0 = sc.amplitude_ratio * M_steady
         phase = sc.phase if phase is None else phase
+        if not (phase == "continuous" or (isinstance(phase, (int, float, np.floating)) and not isinstance(phase, bool)
+                                          and np.isfinite(phase))):
+            raise DriveInputError(f"phase = {phase!r}: expected the fault's phase Omega dt, a finite angle in rad, "
+                                  "or 'continuous'")
         if phase == "continuous":
             if M0 < abs(M_steady):
                 raise DriveInputError(f"key 'short_circuit.amplitude_ratio' = {sc.amplitude_ratio}: "

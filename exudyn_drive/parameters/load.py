@@ -14,6 +14,7 @@ import difflib
 import errno
 import functools
 import math
+import numbers
 import os
 import stat
 import sys
@@ -133,12 +134,12 @@ def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
 
 
 def _finite_number(x: Any) -> bool:
-    """A finite int or float that converts to a float (a 400-digit integer does not)."""
-    if isinstance(x, bool) or not isinstance(x, (int, float)):
+    """A finite real number (int, float, numpy's) that converts to a float (a 400-digit integer does not)."""
+    if isinstance(x, bool) or not isinstance(x, numbers.Real):
         return False
-    if isinstance(x, int):
-        return abs(x) <= sys.float_info.max
-    return math.isfinite(x)
+    if isinstance(x, numbers.Integral):
+        return abs(int(x)) <= sys.float_info.max
+    return math.isfinite(float(x))
 
 
 def _fmt(value: Any) -> str:
@@ -189,11 +190,12 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
     try:
         factor = to_si(1.0, unit, si_unit)
     except ValueError as e:
-        errors.append(f"key {name!r} = {_fmt(value)} {_fmt(unit) if len(unit) > 20 else unit}: {e}")
+        shown = (" " + (_fmt(unit) if len(unit) > 20 else unit)) if unit.strip() else ""
+        errors.append(f"key {name!r} = {_fmt(value)}{shown}: {e}")
         return None
     if check.startswith("list") or check.startswith("vec3"):
         n = 3 if check.startswith("vec3") else meta.get("length")
-        if not isinstance(value, list) or not all(_finite_number(x) for x in value):
+        if not isinstance(value, (list, tuple)) or not all(_finite_number(x) for x in value):
             errors.append(f"key {name!r} = {_fmt(value)}: expected a list of finite numbers in {si_unit}")
             return None
         if n is not None and len(value) != n:
@@ -210,6 +212,10 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
         errors.append(f"key {name!r} = {_fmt(value)}: expected a finite number in {unit or si_unit}")
         return None
     x = float(value) * factor
+    if not math.isfinite(x):
+        errors.append(f"key {name!r} = {_fmt(value)} {unit}: is beyond the floating-point range in {si_unit}, "
+                      "expected a finite value")
+        return None
     bad = {
         "positive": (x <= 0, "> 0"),
         "nonnegative": (x < 0, ">= 0"),
@@ -263,6 +269,11 @@ def load_parameters(path: str | Path | None = None, overrides: dict | None = Non
     """
     from .checks import check_consistency, check_plausibility  # local import: checks needs the schema only
 
+    if path is not None and not isinstance(path, (str, Path)):
+        raise ParameterError([f"parameter file {_fmt(path)}: expected a path (str or pathlib.Path) or None"])
+    if overrides is not None and not (isinstance(overrides, dict) and all(isinstance(k, str) for k in overrides)):
+        raise ParameterError([f"overrides = {_fmt(overrides)}: expected a dict of sections, e.g. "
+                              "{'gear': {'k_G': 2e9}}"])
     errors: list[str] = []
     raw = _read_toml(data_file(DEFAULT_FILE))
     if path is not None:
@@ -278,6 +289,7 @@ def load_parameters(path: str | Path | None = None, overrides: dict | None = Non
     if errors:
         raise ParameterError(errors)
     return params
+
 
 
 @functools.lru_cache(maxsize=1)

@@ -52,5 +52,10 @@ def to_si(value: float, unit: str, si_unit: str) -> float:
     dim, factor = UNITS[unit]
     si_dim, si_factor = UNITS[si_unit]
     if dim != si_dim:
-        raise ValueError(f"unit {unit!r} is a {dim}, expected a {si_dim} such as {si_unit!r}")
+        raise ValueError(f"unit {unit!r} is {_a(dim)}, expected {_a(si_dim)} such as {si_unit!r}")
     return value * factor / si_factor
+
+
+def _a(noun: str) -> str:
+    """The noun with its indefinite article ('an angle', 'a length')."""
+    return f"{'an' if noun[:1].lower() in 'aeiou' else 'a'} {noun}"
