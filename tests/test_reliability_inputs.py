@@ -283,3 +283,13 @@ def test_load_parameters_takes_numpy_numbers_and_tuples():
 
     p = load_parameters(overrides={"gear": {"k_G": np.int64(2_000_000_000)}})
     assert p.gear.k_G == 2e9
+
+
+def test_a_folder_in_the_way_of_a_result_file_is_named(tmp_path, capsys):
+    """Guards against: 'cannot move the new files into place (Is a directory)' without the name in the way."""
+    out = tmp_path / "o"
+    (out / "sensors.csv").mkdir(parents=True)
+    assert main(["run", "--engine", "matrix", "--t-end", "0.002", "--no-figures", "--overwrite", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot put 'sensors.csv' in place" in err[0], err
+    assert sorted(p.name for p in out.iterdir()) == ["sensors.csv"] and (out / "sensors.csv").is_dir()

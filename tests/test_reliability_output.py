@@ -89,7 +89,7 @@ def test_a_move_that_fails_during_the_commit_is_undone(with_figures, tmp_path, m
         real(src, dst)
 
     monkeypatch.setattr(transaction, "_move", failing)
-    with pytest.raises(OutputError, match="cannot move the new files into place .No space left on device.; nothing"):
+    with pytest.raises(OutputError, match="cannot put 'summary.json' in place .No space left on device.; nothing"):
         result.write(out, overwrite=True, figures=False)
     assert {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     verify_output(out)

@@ -22,6 +22,7 @@ fails, the moves are undone (new files out, previous ones back, its manifest las
 from __future__ import annotations
 
 import datetime
+import errno
 import json
 import os
 import shutil
@@ -113,6 +114,7 @@ class OutputTransaction:
         old = Path(tempfile.mkdtemp(dir=self.out, prefix=own_prefix("old")))
         moved_old: list[str] = []
         moved_new: list[str] = []
+        rel = ""
         try:
             with deferred_interrupts():
                 try:
@@ -122,12 +124,16 @@ class OutputTransaction:
                     for rel in names + [MANIFEST]:
                         _move(self.stage / rel, self.out / rel)
                         moved_new.append(rel)
+                    rel = ""
                     for d in {(self.out / rel).parent for rel in names} | {self.out}:
                         fsync_dir(d)
                 except OSError as e:
                     _undo(self.out, self.stage, old, moved_new, moved_old)
-                    err = OutputError(f"output folder {str(self.out)!r}: cannot move the new files into place "
-                                      f"({reason(e)}); nothing in the folder was changed")
+                    in_the_way = e.errno in (errno.EEXIST, errno.EISDIR, errno.ENOTDIR, errno.ENOTEMPTY)
+                    what = (f"cannot put {rel!r} in place ({reason(e)}"
+                            + ("; a file or folder of that name is in the way)" if in_the_way else ")")
+                            if rel else f"cannot move the new files into place ({reason(e)})")
+                    err = OutputError(f"output folder {str(self.out)!r}: {what}; nothing in the folder was changed")
                     err.final = True
                     raise err from None
             for rel in set(moved_old) - set(names):  # folders the previous result alone used (figures/)
