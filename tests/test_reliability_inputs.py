@@ -293,3 +293,19 @@ def test_a_folder_in_the_way_of_a_result_file_is_named(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot put 'sensors.csv' in place" in err[0], err
     assert sorted(p.name for p in out.iterdir()) == ["sensors.csv"] and (out / "sensors.csv").is_dir()
+
+
+@pytest.mark.parametrize("text, message", [
+    ('gear = "' + "x" * 500_000 + '"\n', "key 'gear': expected a table of parameters"),
+    ("[gear]\n" + "k" * 300_000 + " = 5\n", "unknown parameter"),
+    ('[gear]\nk_G = { value = 2e9, unit = "' + "u" * 300_000 + '" }\n', "key 'gear.k_G'"),
+    ("[gear]\nk_G = { value = 2e9, label = 5 }\n", "label = 5, expected a string (e.g. label = 'E')"),
+])
+def test_a_parameter_error_is_one_bounded_line(tmp_path, capsys, text, message):
+    """Guards against: a 500 kB 'one-line' error echoing a huge value, key or unit; a label's example given as
+    a unit (found by a fuzzing review)."""
+    f = tmp_path / "p.toml"
+    f.write_text(text)
+    assert main(["params", "--params", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and len(err[0]) < 500, err[0][:300]

@@ -35,9 +35,11 @@ PAPER_LIKE_FILE = "paper_like_drive.toml"
 class ParameterError(DriveInputError):
     """One or more invalid parameters; ``lines`` holds one message per problem."""
 
+    MAX_LINE = 400  # characters: a key, unit or value of 300 000 characters stays one readable line
+
     def __init__(self, lines: list[str]):
-        self.lines = lines
-        super().__init__("\n".join(lines))
+        self.lines = [x if len(x) <= self.MAX_LINE else x[:self.MAX_LINE - 3] + "..." for x in lines]
+        super().__init__("\n".join(self.lines))
 
 
 def data_file(name: str) -> Path:
@@ -101,7 +103,8 @@ def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
         if key not in base:
             near = difflib.get_close_matches(key, list(base), n=1)
             hint = f"; did you mean '{prefix}{near[0]}'?" if near else ""
-            errors.append(f"key {name!r}: unknown parameter{hint}")
+            shown = name if len(name) <= 80 else name[:77] + "..."
+            errors.append(f"key {shown!r}: unknown parameter{hint}")
             continue
         old = base[key]
         if _is_entry(old):
@@ -113,8 +116,9 @@ def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
                     continue
                 not_text = [k for k in ("unit", "label", "source") if k in new and not isinstance(new[k], str)]
                 if not_text:
-                    errors.append(f"key {name!r}: {not_text[0]} = {_fmt(new[not_text[0]])}, expected a string "
-                                  f"(e.g. unit = {old['unit']!r})")
+                    k = not_text[0]
+                    errors.append(f"key {name!r}: {k} = {_fmt(new[k])}, expected a string "
+                                  f"(e.g. {k} = {_fmt(old.get(k, 'user'))})")
                     continue
                 entry = {**old, **new}
                 if "unit" not in new:
