@@ -174,6 +174,7 @@ def test_a_json_file_that_cannot_be_written_is_refused_before_the_work(tmp_path,
     assert len(err) == 1 and "option --json" in err[0] and message in err[0], err
     assert not (tmp_path / "o").exists()
 
+
 def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
     """Guards against: --out "" silently meant the current folder."""
     r = subprocess.run([sys.executable, "-m", "exudyn_drive.cli", "run", "--engine", "matrix", "--t-end", "0.001",
@@ -309,3 +310,16 @@ def test_a_parameter_error_is_one_bounded_line(tmp_path, capsys, text, message):
     assert main(["params", "--params", str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and len(err[0]) < 500, err[0][:300]
+
+
+def test_result_write_refuses_no_folder_and_an_empty_name(model, tmp_path, monkeypatch):
+    """Guards against: write(None) was a TypeError, write("") wrote into the current folder."""
+    from exudyn_drive.api import simulate
+    from exudyn_drive.files import OutputError
+
+    r = simulate(model, "matrix", t_end=0.002)
+    monkeypatch.chdir(tmp_path)
+    for bad in (None, "", "  ", 5):
+        with pytest.raises(OutputError, match="output folder .*: expected a folder name"):
+            r.write(bad, figures=False)
+    assert list(tmp_path.iterdir()) == []

@@ -12,8 +12,10 @@ from .names import clean_dead_leftovers, is_own_name, own_prefix
 
 def check_folder_name(out_dir: str | Path) -> Path:
     """``out_dir`` as a Path; an empty name is refused (it would silently mean the current folder)."""
+    if not isinstance(out_dir, (str, os.PathLike)):
+        raise OutputError(f"output folder {out_dir!r}: expected a folder name (str or pathlib.Path)")
     if isinstance(out_dir, str) and not out_dir.strip():
-        raise OutputError("output folder '': expected a folder name ('.' for the current folder)")
+        raise OutputError(f"output folder {out_dir!r}: expected a folder name ('.' for the current folder)")
     return Path(out_dir)
 
 

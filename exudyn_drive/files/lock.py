@@ -25,6 +25,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .atomic import OutputError, reason
+from .folder import check_folder_name
 from .names import LOCK_NAME
 
 try:
@@ -103,7 +104,7 @@ def _release(folder: Path, fd: int | None) -> None:
 @contextmanager
 def output_lock(folder: str | Path):
     """Hold the exclusive lock of ``folder`` (created if missing) for the block; `OutputError` if taken."""
-    folder = Path(folder)
+    folder = check_folder_name(folder)
     key = os.path.realpath(folder)
     with _guard:
         entry = _held.get(key)
