@@ -323,3 +323,23 @@ def test_result_write_refuses_no_folder_and_an_empty_name(model, tmp_path, monke
         with pytest.raises(OutputError, match="output folder .*: expected a folder name"):
             r.write(bad, figures=False)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"q0": [0.0] * 5}, "q0: expected 187 finite numbers (the paper coordinates), got shape (5,)"),
+    ({"q0": "x"}, "q0: expected 187 numbers (the paper coordinates), got str"),
+    ({"exudyn_sensor_dir": "FILE"}, "expected a folder for Exudyn's sensor files"),
+    ({"t_end": "x"}, "t_end = 'x': expected a positive time in s"),
+    ({"spectral_radius": 1.5}, "spectral_radius = 1.5: expected the generalized-alpha spectral radius"),
+])
+def test_the_exudyn_engine_refuses_a_bad_argument_by_name(model, tmp_path, kwargs, message):
+    """Guards against: a numpy broadcast error, Exudyn's ExudynValueError or a TypeError from inside the build
+    or the solve (found by a fuzzing review)."""
+    from exudyn_drive.api import simulate
+    from exudyn_drive.errors import DriveInputError
+
+    if kwargs.get("exudyn_sensor_dir") == "FILE":
+        (tmp_path / "f").write_text("")
+        kwargs = {"exudyn_sensor_dir": tmp_path / "f"}
+    with pytest.raises(DriveInputError, match=re.escape(message)):
+        simulate(model, "exudyn", **{"t_end": 0.001, **kwargs})

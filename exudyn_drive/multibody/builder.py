@@ -12,6 +12,7 @@ import numpy as np
 from ..drive import dofs
 from ..drive.geometry import GROUND
 from ..drive.model import DriveModel
+from ..errors import DriveInputError
 from . import loads
 from .coordinates import indices_and_signs, paper_to_global
 from .craig_bampton import reduce_bodies
@@ -28,8 +29,8 @@ class DriveBuilder(ItemRecorder):
         self.exu, self.eii = exudyn_modules()
         self.mbs, self.model, self.opt = mbs, model, options
         self.geom = model.geometry
-        self.q0 = model.static_state if q0 is None else np.asarray(q0, dtype=float)
-        self.qd0 = np.zeros(dofs.N_DOF) if qd0 is None else np.asarray(qd0, dtype=float)
+        self.q0 = model.static_state if q0 is None else _coordinates("q0", q0)
+        self.qd0 = np.zeros(dofs.N_DOF) if qd0 is None else _coordinates("qd0", qd0)
         self.signs = paper_to_global(self.geom)  # q_S = signs * q_paper
         self.items = DriveItems()
         self.reduced = reduce_bodies(model, options.cb_modes) if options.bodies == "craig_bampton" else {}
@@ -282,3 +283,16 @@ def coupling_element_layout(model: DriveModel, nodes: dict, c) -> tuple[list[int
     cnodes = sorted({dofs.node_of_index(int(i)) for i in cols}, key=lambda n_: int(nodes[n_]))
     idx, _ = indices_and_signs(geom, cnodes)
     return cnodes, D[:, idx]
+
+
+def _coordinates(name: str, x) -> np.ndarray:
+    """An initial state of the 187 paper coordinates; DriveInputError naming ``name`` otherwise."""
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise DriveInputError(f"{name}: expected {dofs.N_DOF} numbers (the paper coordinates), got "
+                              f"{type(x).__name__}") from None
+    if a.shape != (dofs.N_DOF,) or not np.all(np.isfinite(a)):
+        raise DriveInputError(f"{name}: expected {dofs.N_DOF} finite numbers (the paper coordinates), got shape "
+                              f"{a.shape}" + ("" if a.shape != (dofs.N_DOF,) else " with a non-finite entry"))
+    return a

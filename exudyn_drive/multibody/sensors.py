@@ -16,6 +16,7 @@ from typing import Callable
 import numpy as np
 
 from ..drive import dofs
+from ..errors import DriveInputError
 from .builder import coupling_element_layout
 from .coordinates import indices_and_signs
 from .system import ExudynDrive
@@ -123,6 +124,10 @@ def _node_record(add: _Adder, node: int, velocity: bool) -> tuple[str, np.ndarra
 def add_paper_sensors(drive: ExudynDrive, file_dir: str | Path | None = None) -> list[PaperSensor]:
     """Sensors for the paper's quantities (gear mesh force, silent blocks, ring torsion, bearings, clutches,
     creepages, motor torque); names in ``drive.items.sensors``. Needs a new Assemble() afterwards."""
+    if file_dir is not None and (not isinstance(file_dir, (str, Path)) or not str(file_dir).strip()
+                                 or (Path(file_dir).exists() and not Path(file_dir).is_dir())):
+        raise DriveInputError(f"exudyn_sensor_dir = {str(file_dir)!r}: expected a folder for Exudyn's sensor files "
+                              "(missing or a folder; not a file)")
     add = _Adder(drive, None if file_dir is None else Path(file_dir))
     model, eii = drive.model, add.eii
     geom, q_st = model.geometry, model.static_state
