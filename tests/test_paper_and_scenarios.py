@@ -75,3 +75,17 @@ def test_condensed_backlash_model_needs_more_than_80_modes():
     assert abs(m120["mesh_contact_losses"] - full["mesh_contact_losses"]) <= 4
     assert (m160["back_flank_contacts"], m160["mesh_contact_losses"]) == \
         (full["back_flank_contacts"], full["mesh_contact_losses"])
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_scenario_refuses_bad_options_before_it_writes(tmp_path, name):
+    """Guards against: your_drive.py wrote its parameter file, then a DriveInputError traceback for --t-end -1,
+    and a FileExistsError traceback for an --out that is a file (found by a fuzzing review)."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    for options, message in ((["--t-end", "-1", "--out", str(tmp_path / "o")], "argument --t-end: -1: expected"),
+                             (["--out", str(a_file)], "argument --out:")):
+        r = subprocess.run([sys.executable, str(ROOT / "scenarios" / f"{name}.py"), *options],
+                           capture_output=True, text=True, cwd=ROOT / "scenarios", timeout=120)
+        assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
