@@ -61,6 +61,18 @@ def check_run_arguments(engine: str, t_end, output_step, options: dict) -> None:
                               "(or solver='implicit')")
     if h is not None and h > output_step:
         raise DriveInputError(f"h = {h:g} s: expected a time step at most output_step = {output_step:g} s")
+    fixed_step = engine == "exudyn" or options.get("solver", "exact") == "implicit"
+    if fixed_step:
+        check_whole_steps(1e-5 if h is None else h, output_step, "h" if h is not None else "h (default)")
+
+
+def check_whole_steps(h: float, output_step: float, name: str = "h") -> None:
+    """A fixed-step integrator samples every output_step / h steps: refuse a step that does not divide the
+    output interval (the samples would drift off the output grid, by up to a step)."""
+    ratio = output_step / h
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise DriveInputError(f"{name} = {h:g} s: expected a step that divides output_step = {output_step:g} s into "
+                              f"whole steps (output_step / h = {ratio:.6g})")
 
 
 def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", t_end: float = 0.2,

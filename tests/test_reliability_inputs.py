@@ -119,6 +119,10 @@ OPTIONS = [  # run options beyond the resource bounds, each named with its limit
     # a negative number in exponent form is the option's value (argparse took it for an option)
     (["--engine", "matrix", "--solver", "implicit", "--h", "-1e-5"], "option --h = -1e-05: expected a time step"),
     (["--t-end", "-inf"], "option --t-end = -inf: expected a positive duration"),
+    # a step that does not divide the output interval: the samples drifted off the grid by up to a step, and
+    # validate compared them sample by sample and reported a false FAIL (found by a fuzzing review)
+    (["--t-end", "0.002", "--h", "3e-6"], "option --h = 3e-06 s: expected a step that divides output_step = 0.0001 s"),
+    (["--engine", "matrix", "--solver", "implicit", "--h", "7e-5"], "option --h = 7e-05 s: expected a step that divides"),
 ]
 
 
@@ -225,6 +229,7 @@ API_RUNS = [
     ({"modes": 188}, "modes = 188: expected an integer"),  # was the full model, silently
     ({"h": 1e-5}, "h = 1e-05: the exact propagator has no integration step"),  # was ignored
     ({"solver": "implicit", "h": 1e-3}, "h = 0.001 s: expected a time step at most output_step = 0.0001 s"),
+    ({"solver": "implicit", "h": 3e-6}, "h = 3e-06 s: expected a step that divides output_step = 0.0001 s"),
 ]
 
 
@@ -343,3 +348,17 @@ def test_the_exudyn_engine_refuses_a_bad_argument_by_name(model, tmp_path, kwarg
         kwargs = {"exudyn_sensor_dir": tmp_path / "f"}
     with pytest.raises(DriveInputError, match=re.escape(message)):
         simulate(model, "exudyn", **{"t_end": 0.001, **kwargs})
+
+
+def test_the_default_step_divides_any_output_interval(tmp_path):
+    """--rate 3000 with the default step: h = 1/3000 / 34 (below 1e-5 s), the samples on the output grid
+    (they drifted by up to a step when h = 1e-5 s did not divide the interval)."""
+    import csv
+
+    from exudyn_drive.studies.cases import integration_step
+
+    assert integration_step(None, 1e-4) == 1e-5 and integration_step(None, 5e-6) == 5e-6
+    assert integration_step(None, 1 / 3000) == pytest.approx(1 / 3000 / 34, rel=1e-15)
+    assert main(["run", "--t-end", "0.002", "--rate", "3000", "--no-figures", "--out", str(tmp_path / "o")]) == 0
+    t = [float(r[0]) for r in list(csv.reader(open(tmp_path / "o" / "sensors.csv")))[1:]]
+    assert len(t) == 7 and max(abs(x - k / 3000) for k, x in enumerate(t)) < 1e-12

@@ -35,8 +35,14 @@ DEFAULT_H = 1e-5
 
 
 def integration_step(h: float | None, output_step: float) -> float:
-    """The integration step [s] to use: ``h``, or `DEFAULT_H` capped at the output interval."""
-    return min(DEFAULT_H, output_step) if h is None else h
+    """The integration step [s] to use: ``h``, or `DEFAULT_H`, or the largest step below it that divides the
+    output interval into whole steps (so that the samples lie on the output grid)."""
+    if h is not None:
+        return h
+    n = output_step / DEFAULT_H
+    if n <= 1.0:
+        return output_step
+    return DEFAULT_H if abs(n - round(n)) <= 1e-9 * n else output_step / math.ceil(n)
 
 
 def uses_h(engine: str, solver: str | None) -> bool:
@@ -145,6 +151,11 @@ def check_simulation(engine: str, mesh: str, solver: str, modes: int | None, t_e
         if not (math.isfinite(h) and 0 < h <= output_step):
             raise DriveInputError(f"option --h = {h:g}: expected a time step in s, positive and at most the "
                                   f"output interval 1/rate = {output_step:g} s")
+    if uses_h(engine, solver):
+        from ..api import check_whole_steps
+
+        check_whole_steps(integration_step(h, output_step), output_step,
+                          "option --h" if h is not None else "option --h (default)")
     from .limits import check_run_resources
 
     check_run_resources(engine, t_end, output_step, integration_step(h, output_step) if uses_h(engine, solver) else None,
