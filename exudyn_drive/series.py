@@ -8,6 +8,7 @@ from typing import Callable, Sequence
 
 from .api import simulate
 from .drive.model import DriveModel
+from .errors import DriveInputError
 from .figures import peaks_figure, series_figure
 from .files import write_atomic
 from .plots import PAPER_FIGURES
@@ -18,12 +19,32 @@ PEAK_SIGNALS = ("gear_mesh_force", "silent_block_B_dynamic_force", "ring_17_pack
 
 
 def slug(label: str) -> str:
+    """The folder name of a case's label: letters, digits and ``.+-``, the rest as ``_``."""
     return re.sub(r"[^A-Za-z0-9.+-]+", "_", label).strip("_")
+
+
+def check_labels(labels: Sequence[str]) -> None:
+    """Each label a folder of its own inside the series' folder: not empty, not '.' or '..' (that would be the
+    folder itself or its parent), and no two labels on the same folder (the second would replace the first)."""
+    seen: dict[str, str] = {}
+    for lab in labels:
+        if not isinstance(lab, str):
+            raise DriveInputError(f"series label {lab!r}: expected a string")
+        name = slug(lab)
+        if name.strip(".") == "":
+            raise DriveInputError(f"series label {lab!r}: expected letters or digits (its folder would be "
+                                  f"{name or 'the series folder itself'!r})")
+        if name in seen:
+            raise DriveInputError(f"series labels {seen[name]!r} and {lab!r}: both would be written into the folder "
+                                  f"{name!r}; expected labels that differ in letters, digits or .+-")
+        seen[name] = lab
 
 
 def run_series(cases: Sequence[tuple[str, DriveModel]], out: Path, engine: str = "exudyn", mesh: str = "backlash",
                t_end: float = 0.2, progress: Callable[[str], None] | None = print, **options) -> list[RunResult]:
     """Simulate every (label, model); write each into out/<label>/ and the peaks into out/series.csv."""
+    cases = list(cases)
+    check_labels([lab for lab, _ in cases])
     out = Path(out)
     runs = []
     for k, (lab, model) in enumerate(cases):
@@ -40,6 +61,9 @@ def run_series(cases: Sequence[tuple[str, DriveModel]], out: Path, engine: str =
 def write_series_table(runs: Sequence[RunResult], labels: Sequence[str], out: Path, key: str,
                        values: Sequence[float], unit: str) -> Path:
     """series.csv: the scanned value, events and the peak |signal| of every case."""
+    if not runs or not len(runs) == len(labels) == len(values):
+        raise DriveInputError(f"series table: {len(runs)} runs, {len(labels)} labels, {len(values)} values; "
+                              "expected as many of each, at least one")
     buf = io.StringIO()
     buf.write(",".join(["case [-]", f"{key} [{unit}]", "first_mesh_opening [s]", "mesh_contact_losses [-]",
                         "back_flank_contacts [-]"] + [f"peak_{s} [{runs[0].signal(s).unit}]" for s in PEAK_SIGNALS]) + "\n")
@@ -54,6 +78,9 @@ def write_series_table(runs: Sequence[RunResult], labels: Sequence[str], out: Pa
 
 def write_series_figures(runs: Sequence[RunResult], labels: Sequence[str], out: Path, key: str,
                          values: Sequence[float], xlabel: str, what: str) -> list[Path]:
+    if not runs or not len(runs) == len(labels) == len(values):
+        raise DriveInputError(f"series figures: {len(runs)} runs, {len(labels)} labels, {len(values)} values; "
+                              "expected as many of each, at least one")
     out = Path(out) / "figures"
     paths = [series_figure(runs, labels, sig, f"{title} — {what}", out / f"{stem}.png")
              for stem, (sig, title) in PAPER_FIGURES.items()]

@@ -362,3 +362,19 @@ def test_the_default_step_divides_any_output_interval(tmp_path):
     assert main(["run", "--t-end", "0.002", "--rate", "3000", "--no-figures", "--out", str(tmp_path / "o")]) == 0
     t = [float(r[0]) for r in list(csv.reader(open(tmp_path / "o" / "sensors.csv")))[1:]]
     assert len(t) == 7 and max(abs(x - k / 3000) for k, x in enumerate(t)) < 1e-12
+
+
+@pytest.mark.parametrize("labels, message", [
+    (["v=1", "v 1"], "series labels 'v=1' and 'v 1': both would be written into the folder 'v_1'"),
+    (["///"], "series label '///': expected letters or digits"),
+    ([".."], "series label '..': expected letters or digits (its folder would be '..')"),
+])
+def test_series_labels_that_would_share_or_leave_the_folder_are_refused(model, tmp_path, labels, message):
+    """Guards against: the second of two labels on one folder silently replaced the first; '..' wrote into the
+    series folder's parent, '///' into the folder itself (found by a fuzzing review). Nothing is written."""
+    from exudyn_drive.errors import DriveInputError
+    from exudyn_drive.series import run_series
+
+    with pytest.raises(DriveInputError, match=re.escape(message)):
+        run_series([(lab, model) for lab in labels], tmp_path / "s", engine="matrix", t_end=0.001, progress=None)
+    assert list(tmp_path.iterdir()) == []
