@@ -89,3 +89,15 @@ def test_scenario_refuses_bad_options_before_it_writes(tmp_path, name):
                            capture_output=True, text=True, cwd=ROOT / "scenarios", timeout=120)
         assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_reproduce_paper_refuses_an_empty_out_and_a_file(tmp_path):
+    """Guards against: --out '' wrote the whole reproduction into the current folder, over what was there;
+    an --out that is a file ended in a traceback (found by a fuzzing review)."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    for out, message in (("", "expected a folder name"), (str(a_file), "exists and is not a folder")):
+        r = subprocess.run([sys.executable, str(ROOT / "validation" / "reproduce_paper.py"), "--out", out],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]

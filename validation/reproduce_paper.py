@@ -4,20 +4,22 @@
 """
 import argparse
 import json
-from pathlib import Path
 
 import exudyn_drive as ed
 from exudyn_drive import figures
 from exudyn_drive.analysis.modes import modes_report
 from exudyn_drive.studies.condensation import condensation_study
 from exudyn_drive.paper import comparison_rows, default_runs, markdown
-from exudyn_drive.files import prepare_output_dir, write_atomic
+from exudyn_drive.files import OutputError, prepare_output_dir, write_atomic
 from exudyn_drive.plots import PAPER_FIGURES
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-ap.add_argument("--out", type=Path, default=Path("out/paper"))
+ap.add_argument("--out", default="out/paper", help="output folder (its earlier reproduction's files are replaced)")
 args = ap.parse_args()
-out = prepare_output_dir(args.out, overwrite=True)
+try:
+    out = prepare_output_dir(args.out, overwrite=True)  # '' is refused, not taken for the current folder
+except OutputError as e:
+    ap.error(f"argument --out: {e}")
 default = ed.paper_case()
 paper_like = ed.paper_case(ed.load_parameters(ed.data_file("paper_like_drive.toml")))
 
