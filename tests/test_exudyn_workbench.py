@@ -207,3 +207,34 @@ def test_ctrl_c_during_the_solve_ends_it_after_the_step_and_keeps_what_was_compu
     assert sent and not r.complete and "the solve ended after the step it was in" in r.message
     assert sent[0] - 1e-4 <= r.t[-1] <= sent[0] + 1e-4 and r.q.shape[1] == r.t.size  # stopped within a sample
     assert not r.drive.mbs.GetRenderEngineStopFlag()
+
+
+def test_before_solve_cannot_redefine_the_run_and_its_post_step_function_is_kept(model):
+    """Guards against (found by a fuzzing review): simulation_settings = None ran to Exudyn's default 1 s and
+    was reported complete; an endTime changed there gave a shorter run reported complete; an item that does
+    not fit raised Exudyn's ModelError from the second Assemble; a post-step function set there was replaced
+    by the mesh-event tracker without a word (0 calls)."""
+    import exudyn as exu
+    import exudyn.itemInterface as eii
+
+    def no_settings(d):
+        d.simulation_settings = None
+
+    def end_time(d):
+        d.simulation_settings.timeIntegration.endTime = 0.004
+
+    def bad_sensor(d):
+        d.mbs.AddSensor(eii.SensorNode(nodeNumber=10**6, outputVariableType=exu.OutputVariableType.Position))
+
+    for f, message in ((no_settings, "set drive.simulation_settings to NoneType"),
+                       (end_time, "changed the simulation setting 'timeIntegration.endTime' from 0.002 to 0.004"),
+                       (bad_sensor, "the system does not assemble with what it added: Sensor")):
+        with pytest.raises(DriveInputError, match=message):
+            run_exudyn(model, t_end=0.002, before_solve=f)
+    calls = []
+
+    def post_step(d):
+        d.mbs.SetPostStepUserFunction(lambda mbs, t: calls.append(t) or t < 0.001)  # False stops the run
+
+    r = run_exudyn(model, t_end=0.002, before_solve=post_step)
+    assert len(calls) == 101 and not r.complete and r.t.size == 11

@@ -7,9 +7,14 @@ from .system import ExudynDrive
 
 
 class EventTracker:
-    """Mesh regime after every step (post-step user function): event times to a fraction of h."""
+    """Mesh regime after every step (post-step user function): event times to a fraction of h.
 
-    def __init__(self, drive: ExudynDrive, q0=None):
+    ``then``: a post-step user function of the caller's (set in ``before_solve``), called after the
+    tracker's own work with its return value passed on (False stops the run after the step).
+    """
+
+    def __init__(self, drive: ExudynDrive, q0=None, then=None):
+        self.then = then
         m = drive.model
         self.c = drive.mesh_vector  # delta = c^T R q_exu (zero on auxiliaries)
         self.mesh = m.mesh
@@ -30,7 +35,7 @@ class EventTracker:
             else:
                 self.events.append(MeshEvent(self._interp(t, d, thr), self.r_prev, r))
         self.t_prev, self.d_prev, self.r_prev = t, d, r
-        return True
+        return True if self.then is None else self.then(mbs, t)
 
     def _interp(self, t, d, thr):
         if d == self.d_prev:

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..drive.gear import CONTACT
 from ..drive.model import DriveModel
+from ..errors import DriveInputError
 from ..results import RunResult
 from .events import EventTracker
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals
@@ -64,6 +65,18 @@ def collect(drive: ExudynDrive) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         (qd if vel else q)[idx, :] = d[:nt, 1:].T
     return t, drive.to_paper(q), drive.to_paper(qd)
 
+
+
+def _callers_post_step(mbs):
+    """The post-step user function ``before_solve`` set (the event tracker calls it after its own work), or None;
+    a symbolic one cannot be chained in Python and is refused."""
+    prev = mbs.GetPostStepUserFunction()
+    if not prev:
+        return None
+    if isinstance(prev, dict) and prev.get("type") == "Python" and callable(prev.get("function")):
+        return prev["function"]
+    raise DriveInputError("before_solve set a post-step user function that is not a Python function; the mesh "
+                          "event tracker needs the post-step slot: pass track_events=False to keep it")
 
 def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: float = 1e-5,
                output_step: float = 1e-4, mesh_law: str = "symbolic", creep: str = "linear",
@@ -113,7 +126,7 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     t_build = time.perf_counter() - wall0
     tracker = None
     if track_events and mesh == "backlash":
-        tracker = EventTracker(drive, q0)
+        tracker = EventTracker(drive, q0, then=_callers_post_step(drive.mbs))
         drive.mbs.SetPostStepUserFunction(tracker)
     t_solve0 = time.perf_counter()
     ok, message = _solve(drive, drive.simulation_settings, verbose)

@@ -68,11 +68,35 @@ def assemble_for_solve(drive: ExudynDrive, before_solve, solution_file: str | Pa
         write_solution_file(drive.simulation_settings, solution_file, output_step)
     drive.mbs.Assemble()
     if before_solve is not None:
+        import exudyn as exu
+
+        from .settings import RUN_FIELDS
+
+        fixed = {f: _setting(drive.simulation_settings, f) for f in RUN_FIELDS}
         try:
             before_solve(drive)
         except Exception as e:
             raise DriveInputError(f"before_solve raised {type(e).__name__}: {e}") from e
-        drive.mbs.Assemble()
+        sim = drive.simulation_settings
+        if not isinstance(sim, exu.SimulationSettings):
+            raise DriveInputError(f"before_solve set drive.simulation_settings to {type(sim).__name__}: expected "
+                                  "exudyn.SimulationSettings (change its fields instead)")
+        for f, value in fixed.items():
+            if _setting(sim, f) != value:
+                raise DriveInputError(f"before_solve changed the simulation setting {f!r} from {value!r} to "
+                                      f"{_setting(sim, f)!r}: it is set by the run ({RUN_FIELDS[f]}), not here")
+        try:
+            drive.mbs.Assemble()
+        except Exception as e:  # an item before_solve added that does not fit (Exudyn's ModelError)
+            why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise DriveInputError(f"before_solve: the system does not assemble with what it added: {why}") from e
+
+
+def _setting(sim, path: str):
+    obj = sim
+    for part in path.split("."):
+        obj = getattr(obj, part)
+    return obj
 
 
 def _check_run(t_end: float, h: float, output_step: float) -> None:
