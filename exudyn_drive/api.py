@@ -50,6 +50,9 @@ def check_run_arguments(engine: str, t_end, output_step, options: dict) -> None:
         if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) or not np.isfinite(x) \
                 or x <= 0:
             raise DriveInputError(f"{name} = {x!r}: expected a positive time in s")
+    if output_step > t_end * (1 + 1e-12):
+        raise DriveInputError(f"output_step = {output_step:g} s: expected at most t_end = {t_end:g} s (a run of less "
+                              "than one output interval computes nothing)")
     modes = options.get("modes")
     if modes is not None and (isinstance(modes, bool) or not isinstance(modes, (int, np.integer))
                               or not 1 <= modes <= dofs.N_DOF):

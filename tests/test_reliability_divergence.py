@@ -148,12 +148,18 @@ def test_the_exudyn_engine_stops_when_energy_grows_beyond_the_work_of_the_forces
 
 
 def test_a_run_that_computes_nothing_is_not_complete(model):
-    """Guards against: t_end below one output interval gave 1 sample, "complete": true."""
+    """Guards against: t_end below one output interval gave 1 sample, "complete": true (the engine itself); and
+    the implicit solver and Exudyn reported such a run complete with 2 samples (simulate now refuses it)."""
     from exudyn_drive.api import simulate
+    from exudyn_drive.errors import DriveInputError
+    from exudyn_drive.reference.run import run_matrix
 
-    r = simulate(model, engine="matrix", t_end=1e-5, output_step=1e-4)
+    r = run_matrix(model, t_end=1e-5, output_step=1e-4)
     assert r.t.size == 1 and not r.complete and "nothing computed" in r.message
     assert r.summary()["complete"] is False
+    for engine, options in (("matrix", {}), ("matrix", {"solver": "implicit"}), ("exudyn", {})):
+        with pytest.raises(DriveInputError, match="output_step = 0.0001 s: expected at most t_end = 5e-05 s"):
+            simulate(model, engine=engine, t_end=5e-5, output_step=1e-4, **options)
 
 
 def test_a_numerical_failure_inside_the_propagator_becomes_an_incomplete_run(params, model, monkeypatch):
