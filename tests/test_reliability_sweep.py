@@ -206,3 +206,29 @@ def test_a_ctrl_c_ending_an_exudyn_case_stops_the_sweep_and_stores_no_case(tmp_p
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main() in-process gives it back
     assert timers and status == 130 and "interrupted" in capsys.readouterr().err
     assert not _case_files(out)
+
+
+@pytest.mark.parametrize("kind", ["folder", "pipe"])
+def test_a_case_file_that_is_not_a_file_is_named_and_a_pipe_does_not_block(tmp_path, capsys, kind):
+    """Guards against (found by a fuzzing review): a case file replaced by a folder ended the rerun with a bare
+    '[Errno 21] Is a directory' (OutputError's own message was lost once errno was set); a pipe blocked the
+    rerun for ever (it was opened to be read)."""
+    import os
+
+    argv = ["sweep", "--modes", "20", "--speed-kmh", "200", "--s0", "0.004", "--t-end", "0.002", "--no-progress",
+            "--out", str(tmp_path / "o")]
+    assert main(argv) == 0
+    (case,) = (tmp_path / "o" / "cases").glob("*.json")
+    case.unlink()
+    case.mkdir() if kind == "folder" else os.mkfifo(case)
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"case file '{case}': is not a regular file" in err[0], err
+    # results.csv in the way: the writer's own message, naming the file
+    (case.rmdir() if kind == "folder" else case.unlink())
+    (tmp_path / "o" / "results.csv").unlink()
+    (tmp_path / "o" / "results.csv").mkdir()
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == f"exudyn-drive: error: cannot write '{tmp_path / 'o' / 'results.csv'}': Is a directory", err

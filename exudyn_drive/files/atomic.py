@@ -28,6 +28,9 @@ class OutputError(DriveInputError, OSError):
     OSError (what a caller catching file errors expects).
     """
 
+    def __str__(self) -> str:  # the message, not OSError's "[Errno N] reason: file" once errno is set
+        return str(self.args[0]) if self.args else super().__str__()
+
 
 def reason(e: OSError) -> str:
     """The operating system's words for an OSError ('No space left on device')."""

@@ -15,6 +15,8 @@ import csv
 import hashlib
 import io
 import json
+import os
+import stat
 from pathlib import Path
 
 from ..files import write_atomic
@@ -42,8 +44,11 @@ def record_checksum(record: dict) -> str:
 
 
 def load_case(path: Path, spec: dict | None = None) -> tuple[dict | None, str]:
-    """(record, "") of a stored case, or (None, why): "absent", "unreadable", "checksum", "other spec"."""
+    """(record, "") of a stored case, or (None, why): "absent", "not a file" (a folder or a pipe: never opened,
+    a pipe would block), "unreadable", "checksum", "other spec"."""
     try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return None, "not a file"
         text = path.read_text()
     except FileNotFoundError:
         return None, "absent"

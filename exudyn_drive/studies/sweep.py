@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import DriveInputError
-from ..files import clean_dead_leftovers, output_lock
+from ..files import OutputError, clean_dead_leftovers, output_lock
 from .cases import Case, SweepConfig, case_id, case_spec, check_case, check_in_characteristic
 from .executors import check_execution, completed, describe, make_executor
 from .limits import check_cases
@@ -176,6 +176,10 @@ def _run_locked(cases, config, evaluate, out: Path, workers, cluster, executor, 
     todo = []
     for cid, s in specs.items():
         rec, why = load_case(case_path(out, cid), s) if resume else (None, "")
+        if why == "not a file" or (not resume and os.path.lexists(case_path(out, cid))
+                                   and not os.path.isfile(case_path(out, cid))):
+            raise OutputError(f"case file {str(case_path(out, cid))!r}: is not a regular file (a folder or a pipe?); "
+                              "expected a case file or nothing there: remove it")
         if why in ("checksum", "other spec", "unreadable"):
             report.recomputed[cid] = why
         if rec is None or (retry_incomplete and not rec.get("complete", True)):
