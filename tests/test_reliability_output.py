@@ -6,6 +6,7 @@ in the folder, whatever their names, are kept.
 """
 import json
 import os
+import re
 import shutil
 
 import pytest
@@ -117,3 +118,19 @@ def test_a_result_is_written_with_the_permissions_of_a_normal_file(tmp_path):
     simulate(paper_case(), engine="matrix", t_end=0.002).write(tmp_path / "run", figures=False)
     for name in ("sensors.csv", "summary.json", "manifest.json"):
         assert (tmp_path / "run" / name).stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+@pytest.mark.parametrize("rel, message", [("sensors.csv", "the result already has a file of that name"),
+                                          ("../x", "expected a relative name inside the output folder")])
+def test_an_extra_file_cannot_replace_a_result_file_or_leave_the_folder(tmp_path, rel, message):
+    """Guards against: extra_files named sensors.csv silently replaced the run's own (the manifest listed the
+    1-byte file); '../x' was a plain ValueError (found by a fuzzing review)."""
+    from exudyn_drive.api import paper_case, simulate
+    from exudyn_drive.files import OutputError
+
+    r = simulate(paper_case(), engine="matrix", t_end=0.002)
+    extra = tmp_path / "extra.txt"
+    extra.write_text("1")
+    with pytest.raises(OutputError, match=re.escape(message)):
+        r.write(tmp_path / "o", figures=False, extra_files=[(extra, rel)])
+    assert not (tmp_path / "o" / "sensors.csv").exists() and not (tmp_path / "x").exists()

@@ -41,7 +41,7 @@ from .names import is_own_name, own_prefix
 def _check_name(rel: str) -> str:
     p = PurePosixPath(rel)
     if not rel or p.is_absolute() or ".." in p.parts or str(p) == MANIFEST or any(is_own_name(x) for x in p.parts):
-        raise ValueError(f"file name {rel!r}: expected a relative name inside the output folder (not {MANIFEST})")
+        raise OutputError(f"file name {rel!r}: expected a relative name inside the output folder (not {MANIFEST})")
     return str(p)
 
 
@@ -75,7 +75,10 @@ class OutputTransaction:
         return p
 
     def add_file(self, source: str | Path, rel: str) -> Path:
-        """Move a file produced during the run (e.g. by Exudyn) into the result as ``rel``."""
+        """Move a file produced during the run (e.g. by Exudyn) into the result as ``rel`` (not over a file the
+        result already has)."""
+        if os.path.lexists(self.stage / _check_name(rel)):
+            raise OutputError(f"file name {rel!r}: the result already has a file of that name; expected another")
         p = self.path(rel)
         try:
             os.replace(source, p)
