@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import math
 import shutil
 import tempfile
 from pathlib import Path
@@ -105,6 +106,8 @@ def remove_scratch(kw: dict) -> None:
 def cmd_view(args: argparse.Namespace) -> int:
     from .workbench import view
 
+    if not (math.isfinite(args.scale) and args.scale > 0):
+        raise DriveInputError(f"option --scale = {args.scale:g}: expected a positive deformation magnification")
     view(args.run_dir, scale=args.scale)
     return 0
 

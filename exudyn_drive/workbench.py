@@ -90,34 +90,58 @@ def run_model(run_dir: str | Path) -> tuple[DriveModel, dict]:
         raise DriveInputError(f"run folder {str(run_dir)!r}: not a run of the Exudyn engine")
     params_file = run_dir / PARAMS_FILE
     params = load_parameters(params_file if params_file.exists() else None)
-    op = summary["operating_point"]
-    model = DriveModel.build(params, s0=op["s0"], speed=op["speed_kmh"] / 3.6)
-    return model, dict(summary["exudyn_build"])
+    try:
+        op = summary["operating_point"]
+        s0, speed = float(op["s0"]), float(op["speed_kmh"]) / 3.6
+        build = dict(summary["exudyn_build"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise DriveInputError(f"run folder {str(run_dir)!r}: summary.json lacks the run's operating point or build "
+                              f"({type(e).__name__}: {e}); expected the summary exudyn-drive run wrote") from None
+    return DriveModel.build(params, s0=s0, speed=speed), build
 
 
 def view(run_dir: str | Path, scale: float = 1.0) -> None:
     """Exudyn's SolutionViewer on the solution file of a run (``exudyn-drive run --solution-file``)."""
-    from exudyn.utilities import LoadSolutionFile
 
     from .multibody.display import x_display
     from .multibody.graphics import add_graphics
     from .multibody.system import build_exudyn
 
     run_dir = Path(run_dir)
-    solution = run_dir / SOLUTION_FILE
-    if not solution.is_file():
-        raise DriveInputError(f"run folder {str(run_dir)!r}: no {SOLUTION_FILE}; write one with exudyn-drive run "
-                              "--solution-file")
+    solution = _load_solution(run_dir)
     model, build = run_model(run_dir)
     drive = build_exudyn(model, **build)
     add_graphics(drive.mbs, model, drive.items, scale=scale)
     drive.mbs.Assemble()
+    n, n_file = drive.mbs.systemData.ODE2Size(), int(np.asarray(solution.get("columnsExported", [-1]))[0])
+    if n_file != n:
+        raise DriveInputError(f"run folder {str(run_dir)!r}: {SOLUTION_FILE} has {n_file} coordinates, the run's "
+                              f"model {n}; expected the solution file of this run")
     with x_display():
-        drive.mbs.SolutionViewer(LoadSolutionFile(str(solution), verbose=False))
+        drive.mbs.SolutionViewer(solution)
+
+
+def _load_solution(run_dir: Path) -> dict:
+    """Exudyn's solution file of a run folder, checked: present, readable, at least one row of time and coordinates."""
+    from exudyn.utilities import LoadSolutionFile
+
+    path = Path(run_dir) / SOLUTION_FILE
+    if not path.is_file():
+        raise DriveInputError(f"run folder {str(run_dir)!r}: no {SOLUTION_FILE}; write one with exudyn-drive run "
+                              "--solution-file")
+    try:
+        solution = LoadSolutionFile(str(path), verbose=False)
+        data = np.atleast_2d(np.asarray(solution["data"], dtype=float))
+    except Exception as e:  # Exudyn's reader raises what its parsing meets (ValueError, KeyError, ...)
+        raise DriveInputError(f"solution file {str(path)!r}: cannot be read ({type(e).__name__}: {e}); expected "
+                              "the file exudyn-drive run --solution-file wrote") from None
+    if data.shape[0] < 1 or data.shape[1] < 2:
+        raise DriveInputError(f"solution file {str(path)!r}: holds no time step (empty or truncated); expected the "
+                              "file exudyn-drive run --solution-file wrote")
+    solution["data"] = data
+    return solution
 
 
 def solution_rows(run_dir: str | Path) -> np.ndarray:
     """The rows of a run folder's solution file (time and coordinates), for checks and custom plots."""
-    from exudyn.utilities import LoadSolutionFile
-
-    return np.atleast_2d(LoadSolutionFile(str(Path(run_dir) / SOLUTION_FILE), verbose=False)["data"])
+    return _load_solution(Path(run_dir))["data"]

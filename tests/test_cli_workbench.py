@@ -82,3 +82,36 @@ def test_view_needs_a_solution_file(tmp_path):
     r = _cli("view", tmp_path / "missing")
     assert r.returncode == 2 and ("summary.json" in r.stderr or SOLUTION_FILE in r.stderr), r.stderr
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_view_refuses_a_solution_file_it_cannot_show(tmp_path, capsys):
+    """Guards against (found by a fuzzing review): a garbage or empty solution file was a ValueError traceback;
+    a Craig-Bampton run's file in a full-model folder Exudyn's 'incompatible size of vectors'; a summary.json
+    without the operating point a KeyError; --scale -5 a message without the option's name."""
+    import shutil
+
+    from exudyn_drive.api import paper_case, simulate
+
+    run = tmp_path / "r"
+    assert main(["run", "--t-end", "0.001", "--no-figures", "--solution-file", "--out", str(run)]) == 0
+    assert solution_rows(run).shape == (11, 190)  # time, 188 coordinates, one data coordinate
+    good = (run / SOLUTION_FILE).read_bytes()
+    simulate(paper_case(), "exudyn", t_end=0.001, bodies="craig_bampton", cb_modes=8,
+             solution_file=tmp_path / "cb.sol")
+    cases = [(b"hello world\n" * 10, "cannot be read (ValueError: ERROR in LoadSolution: file header corrupted)"),
+             (b"", "cannot be read"), ((tmp_path / "cb.sol").read_bytes(), "has 128 coordinates, the run's model 188")]
+    for content, message in cases:
+        (run / SOLUTION_FILE).write_bytes(content)
+        capsys.readouterr()
+        assert main(["view", str(run)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], err
+    (run / SOLUTION_FILE).write_bytes(good)
+    assert main(["view", str(run), "--scale", "-5"]) == 2
+    assert "option --scale = -5: expected a positive" in capsys.readouterr().err
+    summary = json.loads((run / "summary.json").read_text())
+    del summary["operating_point"]
+    shutil.copy(run / "summary.json", tmp_path / "summary.bak")
+    (run / "summary.json").write_text(json.dumps(summary))
+    assert main(["view", str(run)]) == 2
+    assert "summary.json lacks the run's operating point" in capsys.readouterr().err
