@@ -336,6 +336,10 @@ def test_result_write_refuses_no_folder_and_an_empty_name(model, tmp_path, monke
     ({"exudyn_sensor_dir": "FILE"}, "expected a folder for Exudyn's sensor files"),
     ({"t_end": "x"}, "t_end = 'x': expected a positive time in s"),
     ({"spectral_radius": 1.5}, "spectral_radius = 1.5: expected the generalized-alpha spectral radius"),
+    ({"graphics": "big"}, "graphics = 'big': expected True, False or a positive deformation scale"),
+    ({"graphics": None}, "graphics = None: expected True, False"),
+    ({"solution_file": ""}, "solution_file = '': expected a file name"),  # wrote './.sol'
+    ({"solution_file": "FOLDER"}, "is a folder, expected a file name"),  # wrote '<folder>.sol' beside it
 ])
 def test_the_exudyn_engine_refuses_a_bad_argument_by_name(model, tmp_path, kwargs, message):
     """Guards against: a numpy broadcast error, Exudyn's ExudynValueError or a TypeError from inside the build
@@ -346,6 +350,8 @@ def test_the_exudyn_engine_refuses_a_bad_argument_by_name(model, tmp_path, kwarg
     if kwargs.get("exudyn_sensor_dir") == "FILE":
         (tmp_path / "f").write_text("")
         kwargs = {"exudyn_sensor_dir": tmp_path / "f"}
+    if kwargs.get("solution_file") == "FOLDER":
+        kwargs = {"solution_file": tmp_path}
     with pytest.raises(DriveInputError, match=re.escape(message)):
         simulate(model, "exudyn", **{"t_end": 0.001, **kwargs})
 

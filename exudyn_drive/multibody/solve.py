@@ -78,6 +78,18 @@ def _callers_post_step(mbs):
     raise DriveInputError("before_solve set a post-step user function that is not a Python function; the mesh "
                           "event tracker needs the post-step slot: pass track_events=False to keep it")
 
+
+def _check_outputs(graphics, solution_file) -> None:
+    """graphics: True, False or a positive deformation scale; solution_file: a file name (not a folder, not empty)."""
+    if not (isinstance(graphics, bool) or (isinstance(graphics, (int, float)) and np.isfinite(graphics)
+                                           and graphics > 0)):
+        raise DriveInputError(f"graphics = {graphics!r}: expected True, False or a positive deformation scale")
+    if solution_file is not None:
+        if not isinstance(solution_file, (str, Path)) or not str(solution_file).strip():
+            raise DriveInputError(f"solution_file = {solution_file!r}: expected a file name (str or pathlib.Path)")
+        if Path(solution_file).is_dir():
+            raise DriveInputError(f"solution_file = {str(solution_file)!r}: is a folder, expected a file name")
+
 def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h: float = 1e-5,
                output_step: float = 1e-4, mesh_law: str = "symbolic", creep: str = "linear",
                spectral_radius: float = 1.0, track_events: bool = True, sparse: bool = True,
@@ -102,6 +114,7 @@ def run_exudyn(model: DriveModel, mesh: str = "backlash", t_end: float = 0.2, h:
     are in ``result.exudyn_signals``.
     """
     _check_run(t_end, h, output_step)
+    _check_outputs(graphics, solution_file)
     if bodies == "ffrf":  # finite rotations: multibody/ffrf/run.py (spectral radius 0.9 by default there)
         from .ffrf.run import run_ffrf
 
