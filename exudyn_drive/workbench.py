@@ -10,20 +10,39 @@ import numpy as np
 
 from .drive.model import DriveModel
 from .errors import DriveInputError
-from .files import prepare_output_dir
+from .files import check_folder_name, prepare_output_dir
 from .parameters import load_parameters
 
 SOLUTION_FILE = "exudyn_solution.sol"  # what `run --solution-file` leaves in the run folder
 PARAMS_FILE = "params.toml"  # the run's parameter file, copied beside it (when one was given)
 
 
-def _check(frames: int, scale: float | None, fps: float) -> None:
-    if int(frames) != frames or frames < 1:
-        raise DriveInputError(f"option --frames = {frames}: expected a number of frames >= 1")
-    if scale is not None and not (math.isfinite(scale) and scale > 0):
-        raise DriveInputError(f"option --scale = {scale}: expected a positive magnification of the deformation")
-    if not (math.isfinite(fps) and 0 < fps <= 100):
-        raise DriveInputError(f"option --fps = {fps}: expected frames per second in (0, 100]")
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _check(frames: int, scale: float | None, fps: float, size=(800, 600)) -> None:
+    """The animation's options (named as the command line names them: the API takes the same)."""
+    if not _number(frames) or int(frames) != frames or frames < 1:
+        raise DriveInputError(f"option --frames = {frames!r}: expected a number of frames >= 1")
+    if scale is not None and not (_number(scale) and scale > 0):
+        raise DriveInputError(f"option --scale = {scale!r}: expected a positive magnification of the deformation")
+    if not (_number(fps) and 0 < fps <= 100):
+        raise DriveInputError(f"option --fps = {fps!r}: expected frames per second in (0, 100]")
+    if not (isinstance(size, (tuple, list)) and len(size) == 2
+            and all(_number(x) and int(x) == x and 16 <= x <= 8192 for x in size)):
+        raise DriveInputError(f"size = {size!r}: expected (width, height) in pixels, 16 to 8192 each")
+
+
+def _prepare_after(out: str | Path, overwrite: bool):
+    """The output folder, checked now and created only when called (after the work): a failed animation
+    leaves no empty folder. An existing folder is prepared at once (it stays either way)."""
+    path = check_folder_name(out)
+    if path.exists():
+        prepare_output_dir(path, overwrite)
+    elif any(p.exists() and not p.is_dir() for p in path.parents):
+        raise DriveInputError(f"output folder {str(path)!r}: lies under a file, expected a folder")
+    return lambda: prepare_output_dir(path, overwrite)
 
 
 def animate_run(model: DriveModel, out: str | Path, t_end: float = 0.02, frames: int = 10, scale: float | None = None,
@@ -36,12 +55,20 @@ def animate_run(model: DriveModel, out: str | Path, t_end: float = 0.02, frames:
     from .multibody.render import render_frames, states_from_run, write_gif
     from .multibody.solve import run_exudyn
 
-    _check(frames, scale, fps)
+    from .api import check_engine_options
+
+    _check(frames, scale, fps, size)
+    check_engine_options("exudyn", {k: v for k, v in options.items() if k != "output_step"})
+    step = options.get("output_step", 1e-4)
+    if _number(t_end) and _number(step) and t_end > 0 and step > 0 and frames > round(t_end / step) + 1:
+        raise DriveInputError(f"option --frames = {frames}: the run has {round(t_end / step) + 1} samples (t_end = "
+                              f"{t_end:g} s every {step:g} s); expected at most that many frames, or a longer --t-end")
+    prepare = _prepare_after(out, overwrite)
     with x_display(size):  # no display, no run and no folder
-        out = prepare_output_dir(out, overwrite)
         r = run_exudyn(model, t_end=t_end, graphics=True, **options)
         if not r.complete:
             raise DriveInputError(f"the run stopped early ({r.message}); nothing rendered")
+        out = prepare()
         drive = r.drive
         states = states_from_run(r.t, drive.P @ r.q, frames)
         drive.graphics.scale = scale if scale is not None else drive.graphics.suggest_scale(states)
@@ -59,14 +86,15 @@ def animate_mode(model: DriveModel, mode: int, out: str | Path, frames: int = 24
     from .multibody.render import animate_mode as render_mode, write_gif
     from .multibody.system import build_exudyn
 
-    _check(frames, scale, fps)
+    _check(frames, scale, fps, size)
     und = undamped_modes(model)
     n = len(und.frequencies_hz)
-    if int(mode) != mode or not 1 <= mode <= n:
-        raise DriveInputError(f"option --mode = {mode}: expected a mode number 1 ... {n} (exudyn-drive modes)")
+    if not _number(mode) or int(mode) != mode or not 1 <= mode <= n:
+        raise DriveInputError(f"option --mode = {mode!r}: expected a mode number 1 ... {n} (exudyn-drive modes)")
     k = int(mode) - 1
+    prepare = _prepare_after(out, overwrite)
     with x_display(size):
-        out = prepare_output_dir(out, overwrite)
+        out = prepare()
         drive = build_exudyn(model, mesh="linear")
         g = add_graphics(drive.mbs, model, drive.items, scale=1.0 if scale is None else scale,
                          without_rolling=k >= und.n_rigid)

@@ -1,5 +1,6 @@
 """The workbench on the command line: Exudyn's own files beside sensors.csv, animate, view, their errors."""
 import json
+import re
 import subprocess
 import sys
 
@@ -115,3 +116,25 @@ def test_view_refuses_a_solution_file_it_cannot_show(tmp_path, capsys):
     (run / "summary.json").write_text(json.dumps(summary))
     assert main(["view", str(run)]) == 2
     assert "summary.json lacks the run's operating point" in capsys.readouterr().err
+
+
+def test_animate_refuses_bad_options_by_name_and_leaves_no_folder(model, tmp_path):
+    """Guards against (found by a fuzzing review): fps='x', scale='2', size='big', an unknown keyword were
+    TypeError/ValueError; mode=True was taken as mode 1; more frames than samples rendered fewer without a
+    word; a failure after the folder was made left it empty."""
+    from exudyn_drive.errors import DriveInputError
+    from exudyn_drive.workbench import animate_mode, animate_run
+
+    out = tmp_path / "a"
+    for kw, message in (({"fps": "x"}, "option --fps = 'x'"), ({"scale": "2"}, "option --scale = '2'"),
+                        ({"size": "big"}, "size = 'big': expected (width, height)"),
+                        ({"frob": 1}, "option 'frob' for engine 'exudyn'"),
+                        ({"frames": 500}, "option --frames = 500: the run has 21 samples"),
+                        ({"t_end": -1.0}, "t_end = -1"), ({"h": -1.0}, "h = -1")):
+        with pytest.raises(DriveInputError, match=re.escape(message)):
+            animate_run(model, out, **{"t_end": 0.002, "frames": 2, **kw})
+        assert not out.exists()
+    for mode in (True, "3"):
+        with pytest.raises(DriveInputError, match=re.escape(f"option --mode = {mode!r}")):
+            animate_mode(model, mode, out, frames=2)
+        assert not out.exists()
