@@ -232,3 +232,16 @@ def test_a_case_file_that_is_not_a_file_is_named_and_a_pipe_does_not_block(tmp_p
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == f"exudyn-drive: error: cannot write '{tmp_path / 'o' / 'results.csv'}': Is a directory", err
+
+
+def test_a_repeated_grid_option_adds_its_values_and_a_value_given_twice_counts_once():
+    """Guards against (found by a fuzzing review): --phase 0 --phase 1 kept only the last; duplicate values were
+    counted in the announced number of cases ('4 cases ... 2 phases') and computed once."""
+    from exudyn_drive.cli import build_parser
+
+    a = build_parser().parse_args(["sweep", "--speed-kmh", "200", "120", "200", "--s0", "0.004", "0.004", "--phase",
+                                   "0", "--phase", "1", "continuous", "continuous", "0"])
+    assert a.speed_kmh == [200.0, 120.0] and a.s0 == [0.004] and a.phase == [0.0, 1.0, "continuous"]
+    assert build_parser().parse_args(["sweep", "--speed-kmh", "200", "--s0", "0.004"]).phase == [None]
+    m = build_parser().parse_args(["load-map", "--s0", "0.004", "--s0", "0.005", "0.004"])
+    assert m.s0 == [0.004, 0.005]

@@ -21,7 +21,7 @@ from .executors import check_execution
 from .limits import MAX_CASES, check_cases
 from .loadmap import DEFAULT_S0_RANGE as LOAD_MAP_S0_RANGE
 from .loadmap import DEFAULT_SPEEDS_KMH as LOAD_MAP_SPEEDS_KMH
-from .options import (add_operating_point, add_output, add_simulation, check_out, output_step, phase_arg,
+from .options import (GridValues, add_operating_point, add_output, add_simulation, check_out, output_step, phase_arg,
                       resolve_modes)
 from .stability import DEFAULT_S0_RANGE as STABILITY_MAP_S0_RANGE
 from .stability import DEFAULT_SPEEDS_KMH as STABILITY_MAP_SPEEDS_KMH
@@ -46,12 +46,12 @@ def _add_retry(sp: argparse.ArgumentParser) -> None:
 
 
 def _add_phase(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--phase", type=phase_arg, nargs="+", default=[None], metavar="P",
+    sp.add_argument("--phase", type=phase_arg, nargs="+", action=GridValues, default=[None], metavar="P",
                     help="fault phase(s) Omega dt in rad, 'continuous', or 'data' (default: the data's)")
 
 
 def _add_map_s0(sp: argparse.ArgumentParser, s0_range_default: tuple[float, float, int]) -> None:
-    sp.add_argument("--s0", type=float, nargs="+", metavar="S", help="creepages before the fault [-] "
+    sp.add_argument("--s0", type=float, nargs="+", action=GridValues, metavar="S", help="creepages before the fault [-] "
                                                                      "(default: --s0-range)")
     sp.add_argument("--s0-range", type=float, nargs=3, metavar=("MIN", "MAX", "N"),
                     help="N log-spaced creepages (default {:g} {:g} {:d})".format(*s0_range_default))
@@ -181,7 +181,8 @@ def add_commands(subparsers) -> None:
                                            f"Default: the matrix engine on the condensed model ({DEFAULT_MODES} "
                                            "master modes, exact propagator), the fast one for many cases.")
     add_operating_point(sp, many=True)
-    sp.add_argument("--s0", type=float, nargs="+", required=True, metavar="S", help="creepages before the fault [-]")
+    sp.add_argument("--s0", type=float, nargs="+", action=GridValues, required=True, metavar="S",
+                    help="creepages before the fault [-]")
     _add_phase(sp)
     add_simulation(sp, engine_default="matrix", modes_default=DEFAULT_MODES)
     _add_execution(sp)

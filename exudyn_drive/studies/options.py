@@ -68,6 +68,19 @@ def phase_arg(text: str):
     return x
 
 
+class GridValues(argparse.Action):
+    """``nargs="+"`` values of a sweep's grid: a repeated option adds to them (argparse's own keeps the last
+    only), and a value given twice counts once (the grid has each case once)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        current = getattr(namespace, self.dest, None)
+        current = [] if current is None or current is self.default else list(current)
+        for v in values:
+            if v not in current:
+                current.append(v)
+        setattr(namespace, self.dest, current)
+
+
 def add_operating_point(sp: argparse.ArgumentParser, many: bool = False, speeds_default=None) -> None:
     """``--params``, ``--s0``, ``--speed-kmh``; ``many``: lists of values (the sweeps' grid)."""
     sp.add_argument("--params", type=Path, metavar="FILE",
@@ -77,7 +90,7 @@ def add_operating_point(sp: argparse.ArgumentParser, many: bool = False, speeds_
                         help="longitudinal creepage before the fault [-] (default: from the data)")
         sp.add_argument("--speed-kmh", type=float, metavar="V", help="forward speed [km/h] (default: from the data)")
         return
-    sp.add_argument("--speed-kmh", type=float, nargs="+", metavar="V", required=speeds_default is None,
+    sp.add_argument("--speed-kmh", type=float, nargs="+", action=GridValues, metavar="V", required=speeds_default is None,
                     default=None if speeds_default is None else list(speeds_default),
                     help="forward speeds [km/h]" + ("" if speeds_default is None else
                                                     " (default " + " ".join(f"{v:g}" for v in speeds_default) + ")"))
