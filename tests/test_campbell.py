@@ -11,6 +11,7 @@ series' creepage rule s0(v) = 0.005 s_max(v) / s_max(200 km/h).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -227,3 +228,18 @@ def test_paper_like_data_draws_no_gyroscopic_split_and_says_so(tmp_path, capsys)
     assert rc == 0
     assert "gyroscopic terms off" in capsys.readouterr().out
     assert not (tmp_path / "p" / "campbell.png").exists()
+
+
+def test_arguments_of_the_wrong_kind_are_refused_by_name(params, model):
+    """Guards against (found by a fuzzing review): AttributeError for params None or a DriveModel, ValueError for
+    speeds ['a', 'b'], TypeError for f_max_hz 'x' and for progress=5 once computing had started; lines='gear_mesh'
+    was taken letter by letter; refine='no' was taken as True."""
+    for args, kw, message in (((None, [10.0, 20.0]), {}, "params = NoneType"),
+                              ((model, [10.0, 20.0]), {}, "params = DriveModel"),
+                              ((params, ["a", "b"]), {}, "speeds_kmh = ['a', 'b']"),
+                              ((params, [10.0, 20.0]), {"f_max_hz": "x"}, "f_max_hz = 'x': expected a number"),
+                              ((params, [10.0, 20.0]), {"lines": "gear_mesh"}, "lines = 'gear_mesh': expected a list"),
+                              ((params, [10.0, 20.0]), {"progress": 5}, "progress = 5: expected a function"),
+                              ((params, [10.0, 20.0]), {"refine": "no"}, "refine = 'no': expected True or False")):
+        with pytest.raises(DriveInputError, match=re.escape(message)):
+            drive_campbell(*args, **kw)

@@ -226,8 +226,23 @@ def drive_campbell(params: DriveParameters, speeds_kmh: Sequence[float], f_max_h
 
 def _diagram(params: DriveParameters, speeds_kmh: Sequence[float], f_max_hz: float, zeta_max: float, refine: bool,
              lines: Sequence[str] | None, progress: Callable[[int], None] | None) -> DriveCampbell:
+    if not isinstance(params, DriveParameters):
+        raise DriveInputError(f"params = {type(params).__name__}: expected DriveParameters (load_parameters)")
+    for name, x in (("f_max_hz", f_max_hz), ("zeta_max", zeta_max)):
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)):
+            raise DriveInputError(f"{name} = {x!r}: expected a number")
+    if not isinstance(refine, bool):
+        raise DriveInputError(f"refine = {refine!r}: expected True or False")
+    if isinstance(lines, str):
+        raise DriveInputError(f"lines = {lines!r}: expected a list of line names, e.g. [{lines!r}]")
+    if progress is not None and not callable(progress):
+        raise DriveInputError(f"progress = {progress!r}: expected a function of the number of speeds solved, or None")
     ad = params.adhesion
-    v_kmh = np.asarray(speeds_kmh, dtype=float)
+    try:
+        v_kmh = np.asarray(list(speeds_kmh), dtype=float)
+    except (TypeError, ValueError):
+        raise DriveInputError(f"speeds_kmh = {speeds_kmh!r}: expected at least 2 finite, strictly increasing speeds "
+                              "in km/h") from None
     if v_kmh.ndim != 1 or v_kmh.size < 2 or not np.all(np.isfinite(v_kmh)) or np.any(np.diff(v_kmh) <= 0):
         raise DriveInputError(f"speeds_kmh = {np.asarray(speeds_kmh).tolist()}: expected at least 2 finite, "
                               "strictly increasing speeds in km/h")
