@@ -41,9 +41,10 @@ def check_engine_options(engine: str, options: dict) -> None:
 
 
 def check_run_arguments(engine: str, t_end, output_step, options: dict) -> None:
-    """Refuse, naming the argument, a time that is not a positive number, a number of master modes that is not
-    an integer from 1 to 187, and a time step h the run would not use (the exact solver) or could not (longer
-    than output_step), before anything is built."""
+    """Refuse, naming the argument, before anything is built: a time that is not a positive number, an
+    output_step longer than t_end, a number of master modes that is not an integer from 1 to 187, a time step
+    h the run would not use (the exact solver), could not (longer than output_step), or that does not divide
+    output_step into whole steps (`check_whole_steps`; the Exudyn engine's default 1e-5 s included)."""
     times = {"t_end": t_end, "output_step": output_step, **({"h": options["h"]} if options.get("h") is not None
                                                               else {})}
     for name, x in times.items():

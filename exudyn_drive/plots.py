@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .drive.gear import CONTACT  # noqa: E402
+from .errors import DriveInputError  # noqa: E402
 from .files import save_figure_atomic  # noqa: E402
 
 if TYPE_CHECKING:
@@ -30,9 +31,15 @@ EXTRA_FIGURES = {
 }
 
 
-def _label(r: "RunResult") -> str:
+def _label(r: "RunResult", with_point: bool = False) -> str:
     m = f" m={r.modes}" if r.modes else ""
-    return f"{r.engine}/{r.solver}{m}, {r.mesh} mesh"
+    point = f", s0 = {r.model.s0:g}, v = {r.model.speed * 3.6:g} km/h" if with_point else ""
+    return f"{r.engine}/{r.solver}{m}, {r.mesh} mesh{point}"
+
+
+def _points_differ(runs: list["RunResult"]) -> bool:
+    """Whether the runs are at different operating points (then each label says its own)."""
+    return len({(r.model.s0, r.model.speed, r.model.params.operating_point.N0) for r in runs}) > 1
 
 
 def shade_mesh_open(ax, r: "RunResult") -> None:
@@ -51,15 +58,16 @@ def shade_mesh_open(ax, r: "RunResult") -> None:
 
 def time_figure(runs: list["RunResult"], signal: str, title: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
+    differ = _points_differ(runs)
     for r in runs:
         s = r.signal(signal)
-        ax.plot(r.t, s.values, lw=0.9, label=_label(r))
+        ax.plot(r.t, s.values, lw=0.9, label=_label(r, differ))
     shade_mesh_open(ax, next((r for r in runs if r.mesh == "backlash"), runs[0]))
     s = runs[0].signal(signal)
     m = runs[0].model
-    ax.set(xlabel="time t [s]", ylabel=f"{s.name} [{s.unit}]",
-           title=f"{title}\ns0 = {m.s0:g}, v = {m.speed * 3.6:g} km/h, N0 = {m.params.operating_point.N0:g} N "
-                 f"({m.params.meta.name} data)")
+    point = ("operating points in the legend" if differ else
+             f"s0 = {m.s0:g}, v = {m.speed * 3.6:g} km/h, N0 = {m.params.operating_point.N0:g} N")
+    ax.set(xlabel="time t [s]", ylabel=f"{s.name} [{s.unit}]", title=f"{title}\n{point} ({m.params.meta.name} data)")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
@@ -69,6 +77,8 @@ def time_figure(runs: list["RunResult"], signal: str, title: str, path: Path) ->
 
 
 def paper_figures(r: "RunResult", fig_dir: Path, compare: "RunResult | None" = None) -> list[Path]:
+    if compare is not None and not all(hasattr(compare, a) for a in ("signal", "t", "model", "mesh")):
+        raise DriveInputError(f"compare = {type(compare).__name__}: expected a RunResult (or None)")
     runs = [r] if compare is None else [r, compare]
     paths = []
     for stem, (sig, title) in {**PAPER_FIGURES, **EXTRA_FIGURES}.items():
@@ -81,9 +91,10 @@ def paper_figures(r: "RunResult", fig_dir: Path, compare: "RunResult | None" = N
 
 def _creepage_figure(runs: list["RunResult"], path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
+    differ = _points_differ(runs)
     for r in runs:
         for node in (28, 30):
-            ax.plot(r.t, r.signal(f"creepage_{node}").values, lw=0.9, label=f"wheel {node}, {_label(r)}")
+            ax.plot(r.t, r.signal(f"creepage_{node}").values, lw=0.9, label=f"wheel {node}, {_label(r, differ)}")
     ax.axhline(runs[0].model.s0, color="k", lw=0.6, ls="--", label="s0")
     ax.set(xlabel="time t [s]", ylabel="creepage s [-]", title=EXTRA_FIGURES["creepage"][1])
     ax.grid(alpha=0.3)

@@ -384,3 +384,18 @@ def test_series_labels_that_would_share_or_leave_the_folder_are_refused(model, t
     with pytest.raises(DriveInputError, match=re.escape(message)):
         run_series([(lab, model) for lab in labels], tmp_path / "s", engine="matrix", t_end=0.001, progress=None)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_comparison_figure_of_two_operating_points_says_which_is_which(model):
+    """Guards against: plot(compare=<a run at another speed>) labelled both curves alike and titled the figure
+    with the first run's operating point alone; compare='x' was an AttributeError (found by a fuzzing review)."""
+    from exudyn_drive.api import paper_case, simulate
+    from exudyn_drive.errors import DriveInputError
+    from exudyn_drive.plots import _label, _points_differ, paper_figures
+
+    a = simulate(model, "matrix", t_end=0.002)
+    b = simulate(paper_case(speed=120 / 3.6), "matrix", t_end=0.002)
+    assert _points_differ([a, b]) and not _points_differ([a, a])
+    assert _label(b, True).endswith("s0 = 0.005, v = 120 km/h") and "km/h" not in _label(a)
+    with pytest.raises(DriveInputError, match="compare = str: expected a RunResult"):
+        paper_figures(a, Path("unused"), compare="x")
