@@ -177,7 +177,9 @@ def peaks_figure(x: Sequence[float], rows: dict[str, Sequence[float]], xlabel: s
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for name, vals in rows.items():
         vals = np.asarray(vals, float)
-        ax.plot(x, vals / np.abs(vals).max(), "o-", label=f"{name} (max {np.abs(vals).max():.3g})")
+        top = np.abs(vals).max()
+        # a signal that is zero at every point (e.g. no clutch torque in the data) is drawn at zero, not as 0/0
+        ax.plot(x, vals / top if top > 0 else vals, "o-", label=f"{name} (max {top:.3g})")
     ax.set(xlabel=xlabel, ylabel="peak / largest peak [-]", title=title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)

@@ -399,3 +399,15 @@ def test_a_comparison_figure_of_two_operating_points_says_which_is_which(model):
     assert _label(b, True).endswith("s0 = 0.005, v = 120 km/h") and "km/h" not in _label(a)
     with pytest.raises(DriveInputError, match="compare = str: expected a RunResult"):
         paper_figures(a, Path("unused"), compare="x")
+
+
+def test_a_peak_that_is_zero_at_every_point_is_drawn_at_zero(tmp_path):
+    """Guards against: 0/0 (NaN and a RuntimeWarning) for a signal whose peaks are all zero (found by a review)."""
+    import warnings
+
+    from exudyn_drive.figures import peaks_figure
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # this call only: the division by zero warned
+        assert peaks_figure([1.0, 2.0], {"zero": [0.0, 0.0], "b": [1.0, 2.0]}, "x [-]", "peaks",
+                            tmp_path / "p.png").stat().st_size > 5000
