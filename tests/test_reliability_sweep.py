@@ -172,6 +172,7 @@ def test_sweeps_have_the_resource_bounds_of_run(tmp_path, capsys, monkeypatch, a
     (["load-map", "--s0", "0.45"], "option --s0: 0.45 is outside the adhesion characteristic of the data, "
      "expected 0 < s0 <= 0.3 (adhesion.creepage_max)"),
     (["stability-map", "--speed-kmh", "300"], "option --speed-kmh: 300 km/h is outside"),
+    (["stability-map", "--s0-range", "0.001", "0.4", "3"], "option --s0-range: 0.4 is outside"),  # named --s0
 ])
 def test_a_sweep_outside_the_adhesion_characteristic_is_refused_before_it_starts(tmp_path, capsys, argv, message):
     """Guards against: every case failed alike (exit 1, 'rerun to retry them', which cannot help) and an

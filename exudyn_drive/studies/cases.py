@@ -77,14 +77,14 @@ def check_case(case: Case) -> None:
 
 
 
-def check_in_characteristic(cases: Iterable[Case], overrides: dict | None) -> None:
+def check_in_characteristic(cases: Iterable[Case], overrides: dict | None, s0_option: str = "--s0") -> None:
     """Raise DriveInputError naming the option for an operating point outside the data's adhesion
     characteristic (every case would fail the same way; a rerun would not help)."""
     ad = parameters_of(overrides).adhesion
     lo, hi = ad.speed_min * 3.6, ad.speed_max * 3.6
     for c in cases:
         if not c.s0 <= ad.creepage_max:
-            raise DriveInputError(f"option --s0: {c.s0:g} is outside the adhesion characteristic of the data, "
+            raise DriveInputError(f"option {s0_option}: {c.s0:g} is outside the adhesion characteristic of the data, "
                                   f"expected 0 < s0 <= {ad.creepage_max:g} (adhesion.creepage_max)")
         if not ad.speed_min <= c.speed_kmh / 3.6 <= ad.speed_max:  # as `model_of` builds the case
             raise DriveInputError(f"option --speed-kmh: {c.speed_kmh:g} km/h is outside the adhesion characteristic "

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import DriveInputError
 from ..files import output_lock
-from .cases import DEFAULT_MODES, SweepConfig, check_case, grid, load_overrides
+from .cases import DEFAULT_MODES, SweepConfig, check_case, check_in_characteristic, grid, load_overrides
 from .executors import check_execution
 from .limits import MAX_CASES, check_cases
 from .loadmap import DEFAULT_S0_RANGE as LOAD_MAP_S0_RANGE
@@ -141,6 +141,7 @@ def cmd_load_map(args: argparse.Namespace) -> int:
     s0 = _s0_values(args, LOAD_MAP_S0_RANGE)
     check_cases(len(args.speed_kmh) * len(s0) * len(args.phase))
     cfg = _load_config(args)
+    check_in_characteristic(grid(args.speed_kmh, s0), cfg.overrides, "--s0" if args.s0 is not None else "--s0-range")
     print(f"load map: {len(args.speed_kmh)} speeds x {len(s0)} creepages x {len(args.phase)} phases; "
           f"{_describe(cfg)}", flush=True)
     rep, paths = load_map(args.speed_kmh, s0, args.phase, out=args.out, config=cfg, workers=args.workers,
@@ -157,6 +158,7 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
     s0 = _s0_values(args, STABILITY_MAP_S0_RANGE)
     check_cases(len(args.speed_kmh) * len(s0))
     overrides, name = load_overrides(args.params)
+    check_in_characteristic(grid(args.speed_kmh, s0), overrides, "--s0" if args.s0 is not None else "--s0-range")
     print(f"stability map: {len(args.speed_kmh)} speeds x {len(s0)} creepages, damped eigenvalues of the "
           f"187-DOF model ({name} data)", flush=True)
     rep, paths = stability_map(args.speed_kmh, s0, out=args.out, overrides=overrides, params_name=name,
