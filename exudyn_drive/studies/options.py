@@ -8,7 +8,7 @@ One name, one meaning, one check for every option that more than one command has
   engine), ``--modes M|full`` (master modes of the condensed model, matrix engine).
 - ``--t-end T`` [s], ``--rate HZ`` the output rate [1/s] (output interval 1/rate), ``--h DT`` the
   integration step [s] of the fixed-step integrators (Exudyn, ``--solver implicit``; the exact
-  propagator has none), default 1e-5 s or the output interval if shorter.
+  propagator has none), default 1e-5 s, or the largest step below it that divides the output interval.
 - ``--out DIR``, ``--overwrite``.
 
 Every check raises `DriveInputError` with one line naming the option, the value and what was
@@ -117,8 +117,9 @@ def add_simulation(sp: argparse.ArgumentParser, engine_default: str, modes_defau
 
 def add_h(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--h", type=float, default=None, metavar="DT",
-                    help=f"integration step [s] of Exudyn and of --solver implicit (default {DEFAULT_H:g}, or 1/rate "
-                         "if shorter; the exact propagator has none)")
+                    help=f"integration step [s] of Exudyn and of --solver implicit, dividing 1/rate into whole steps "
+                         f"(default {DEFAULT_H:g}, or the largest step below it that divides 1/rate; the exact "
+                         "propagator has none)")
 
 
 def add_output(sp: argparse.ArgumentParser, default_out: str, sweep: bool = False) -> None:
