@@ -24,6 +24,7 @@ from .cli_workbench import add_run_options, place_in_scratch, remove_scratch, ru
 from .cli_workbench import run_options as workbench_options
 from .errors import DriveInputError
 from .parameters import load_parameters, parameter_table
+from .parameters.checks import s0_outside, speed_outside
 from .studies.cases import N_DOF, check_simulation, integration_step, uses_h
 from .studies.options import add_h, add_operating_point, add_output, add_simulation, output_step, resolve_modes
 
@@ -36,13 +37,11 @@ def _model(args: argparse.Namespace):
 
     params = load_parameters(args.params)
     ad = params.adhesion
-    if args.s0 is not None and not 0 < args.s0 <= ad.creepage_max:
-        raise DriveInputError(f"option --s0 = {args.s0:g}: outside the adhesion characteristic, expected "
-                              f"0 < s0 <= {ad.creepage_max:g}")
-    if args.speed_kmh is not None and not ad.speed_min * 3.6 <= args.speed_kmh <= ad.speed_max * 3.6:
-        raise DriveInputError(f"option --speed-kmh = {args.speed_kmh:g}: outside the adhesion characteristic, "
-                              f"expected {ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h")
     speed = None if args.speed_kmh is None else args.speed_kmh / 3.6
+    if args.s0 is not None and s0_outside(ad, args.s0):
+        raise DriveInputError(f"option --s0 = {args.s0:g}: {s0_outside(ad, args.s0)}")
+    if speed is not None and speed_outside(ad, speed):
+        raise DriveInputError(f"option --speed-kmh = {args.speed_kmh:g}: {speed_outside(ad, speed)}")
     model = DriveModel.build(params, s0=args.s0, speed=speed)
     if model.on_falling_branch:
         print(f"warning: s0 = {model.s0:g} lies on the falling branch of the adhesion characteristic at "

@@ -166,13 +166,13 @@ def test_sweeps_have_the_resource_bounds_of_run(tmp_path, capsys, monkeypatch, a
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["sweep", "--speed-kmh", "300", "--s0", "0.005"], "option --speed-kmh: 300 km/h is outside the adhesion "
-     "characteristic of the data, expected 5 to 250 km/h"),
-    (["sweep", "--speed-kmh", "200", "2", "--s0", "0.005"], "option --speed-kmh: 2 km/h is outside"),
-    (["load-map", "--s0", "0.45"], "option --s0: 0.45 is outside the adhesion characteristic of the data, "
+    (["sweep", "--speed-kmh", "300", "--s0", "0.005"], "option --speed-kmh = 300: outside the adhesion "
+     "characteristic, expected 5 to 250 km/h (adhesion.speed_min, speed_max)"),
+    (["sweep", "--speed-kmh", "200", "2", "--s0", "0.005"], "option --speed-kmh = 2: outside the adhesion"),
+    (["load-map", "--s0", "0.45"], "option --s0 = 0.45: outside the adhesion characteristic, "
      "expected 0 < s0 <= 0.3 (adhesion.creepage_max)"),
-    (["stability-map", "--speed-kmh", "300"], "option --speed-kmh: 300 km/h is outside"),
-    (["stability-map", "--s0-range", "0.001", "0.4", "3"], "option --s0-range: 0.4 is outside"),  # named --s0
+    (["stability-map", "--speed-kmh", "300"], "option --speed-kmh = 300: outside the adhesion"),
+    (["stability-map", "--s0-range", "0.001", "0.4", "3"], "option --s0-range = 0.4: outside the adhesion"),
 ])
 def test_a_sweep_outside_the_adhesion_characteristic_is_refused_before_it_starts(tmp_path, capsys, argv, message):
     """Guards against: every case failed alike (exit 1, 'rerun to retry them', which cannot help) and an

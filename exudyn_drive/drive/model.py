@@ -12,6 +12,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import DriveInputError
+from ..parameters.checks import s0_outside, speed_outside
 from ..parameters.schema import DriveParameters
 from . import dofs
 from .couplings import Coupling, all_couplings
@@ -62,13 +63,10 @@ class DriveModel:
         s0 = op.s0 if s0 is None else float(s0)
         speed = op.speed if speed is None else float(speed)
         ad = params.adhesion
-        if not (np.isfinite(s0) and 0.0 < s0 <= ad.creepage_max):
-            raise DriveInputError(f"s0 = {s0}: outside the adhesion characteristic, expected 0 < s0 <= "
-                                  f"{ad.creepage_max:g} (adhesion.creepage_max)")
-        if not (np.isfinite(speed) and ad.speed_min <= speed <= ad.speed_max):
-            raise DriveInputError(f"speed = {speed * 3.6:g} km/h: outside the adhesion characteristic, expected "
-                                  f"{ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h "
-                                  "(adhesion.speed_min, speed_max)")
+        if s0_outside(ad, s0):
+            raise DriveInputError(f"s0 = {s0}: {s0_outside(ad, s0)}")
+        if speed_outside(ad, speed):
+            raise DriveInputError(f"speed = {speed * 3.6:g} km/h: {speed_outside(ad, speed)}")
         if s0 != op.s0 or speed != op.speed:
             params = replace(params, operating_point=replace(op, s0=s0, speed=speed))
         geom = DriveGeometry.from_parameters(params)

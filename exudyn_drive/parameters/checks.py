@@ -6,10 +6,25 @@ import math
 
 import numpy as np
 
-from .schema import DriveParameters
+from .schema import Adhesion, DriveParameters
 
 TOL_LENGTH = 1e-4  # m: layout numbers are given to 0.01 mm
 TOL_ANGLE = math.radians(0.05)
+
+
+def s0_outside(ad: Adhesion, s0: float) -> str | None:
+    """Why a creepage s0 lies outside the adhesion characteristic's range (the end of a message), or None."""
+    if math.isfinite(s0) and 0.0 < s0 <= ad.creepage_max:
+        return None
+    return f"outside the adhesion characteristic, expected 0 < s0 <= {ad.creepage_max:g} (adhesion.creepage_max)"
+
+
+def speed_outside(ad: Adhesion, speed: float) -> str | None:
+    """Why a speed [m/s] lies outside the adhesion characteristic's range (the end of a message), or None."""
+    if math.isfinite(speed) and ad.speed_min <= speed <= ad.speed_max:
+        return None
+    return (f"outside the adhesion characteristic, expected {ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h "
+            "(adhesion.speed_min, speed_max)")
 
 
 def check_consistency(p: DriveParameters) -> list[str]:
@@ -67,12 +82,10 @@ def check_consistency(p: DriveParameters) -> list[str]:
     if ad.speed_min >= ad.speed_max:
         err.append(f"key 'adhesion.speed_min' = {ad.speed_min * 3.6:g} km/h: expected below adhesion.speed_max = "
                    f"{ad.speed_max * 3.6:g} km/h")
-    elif not ad.speed_min <= op.speed <= ad.speed_max:
-        err.append(f"key 'operating_point.speed' = {op.speed * 3.6:g} km/h: outside the adhesion characteristic, "
-                   f"expected {ad.speed_min * 3.6:g} to {ad.speed_max * 3.6:g} km/h")
-    if op.s0 > ad.creepage_max:
-        err.append(f"key 'operating_point.s0' = {op.s0:g}: outside the adhesion characteristic, expected at most "
-                   f"adhesion.creepage_max = {ad.creepage_max:g}")
+    elif speed_outside(ad, op.speed):
+        err.append(f"key 'operating_point.speed' = {op.speed * 3.6:g} km/h: {speed_outside(ad, op.speed)}")
+    if s0_outside(ad, op.s0):
+        err.append(f"key 'operating_point.s0' = {op.s0:g}: {s0_outside(ad, op.s0)}")
     return err
 
 

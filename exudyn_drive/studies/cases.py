@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Iterable
 
 from ..errors import DriveInputError
+from ..parameters.checks import s0_outside, speed_outside
 
 KINDS = ("load", "stability")
 ENGINES = ("matrix", "exudyn")
@@ -81,14 +82,11 @@ def check_in_characteristic(cases: Iterable[Case], overrides: dict | None, s0_op
     """Raise DriveInputError naming the option for an operating point outside the data's adhesion
     characteristic (every case would fail the same way; a rerun would not help)."""
     ad = parameters_of(overrides).adhesion
-    lo, hi = ad.speed_min * 3.6, ad.speed_max * 3.6
     for c in cases:
-        if not c.s0 <= ad.creepage_max:
-            raise DriveInputError(f"option {s0_option}: {c.s0:g} is outside the adhesion characteristic of the data, "
-                                  f"expected 0 < s0 <= {ad.creepage_max:g} (adhesion.creepage_max)")
-        if not ad.speed_min <= c.speed_kmh / 3.6 <= ad.speed_max:  # as `model_of` builds the case
-            raise DriveInputError(f"option --speed-kmh: {c.speed_kmh:g} km/h is outside the adhesion characteristic "
-                                  f"of the data, expected {lo:g} to {hi:g} km/h (adhesion.speed_min, speed_max)")
+        if s0_outside(ad, c.s0):
+            raise DriveInputError(f"option {s0_option} = {c.s0:g}: {s0_outside(ad, c.s0)}")
+        if speed_outside(ad, c.speed_kmh / 3.6):  # in m/s, as `model_of` builds the case
+            raise DriveInputError(f"option --speed-kmh = {c.speed_kmh:g}: {speed_outside(ad, c.speed_kmh / 3.6)}")
 
 @dataclass(frozen=True)
 class SweepConfig:
