@@ -13,7 +13,7 @@ import numpy as np
 
 from .drive import dofs
 from .drive.model import DriveModel
-from .errors import DriveInputError
+from .errors import DriveInputError, finite_number
 from .parameters import DriveParameters, data_file, load_parameters
 from .results import RunResult
 
@@ -48,8 +48,7 @@ def check_run_arguments(engine: str, t_end, output_step, options: dict) -> None:
     times = {"t_end": t_end, "output_step": output_step, **({"h": options["h"]} if options.get("h") is not None
                                                               else {})}
     for name, x in times.items():
-        if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) or not np.isfinite(x) \
-                or x <= 0:
+        if not finite_number(x) or x <= 0:
             raise DriveInputError(f"{name} = {x!r}: expected a positive time in s")
     if output_step > t_end * (1 + 1e-12):
         raise DriveInputError(f"output_step = {output_step:g} s: expected at most t_end = {t_end:g} s (a run of less "

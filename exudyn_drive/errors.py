@@ -1,5 +1,10 @@
-"""The one error type of bad input: raised by the package's own checks, shown as one line by the CLI."""
+"""The one error type of bad input (raised by the package's own checks, shown as one line by the CLI), and the
+checks' shared test of "a number"."""
 from __future__ import annotations
+
+import math
+import numbers
+import sys
 
 
 class DriveInputError(ValueError):
@@ -17,3 +22,13 @@ INTERRUPTED = "interrupted (Ctrl-C"  # how the message of a run that a Ctrl-C en
 def is_interruption(message: str) -> bool:
     """Whether an incomplete run's message says a Ctrl-C ended it (not the model or the solver)."""
     return message.startswith(INTERRUPTED)
+
+
+def finite_number(x) -> bool:
+    """The input checks' test of "a number": a finite real (int, float, numpy's; not a bool) that converts to a
+    float (a 400-digit integer does not)."""
+    if isinstance(x, bool) or not isinstance(x, numbers.Real):
+        return False
+    if isinstance(x, numbers.Integral):
+        return abs(int(x)) <= sys.float_info.max
+    return math.isfinite(float(x))

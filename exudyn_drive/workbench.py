@@ -3,13 +3,12 @@ SolutionViewer on a stored run. Exudyn's own renderer draws; without a screen a 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
 from .drive.model import DriveModel
-from .errors import DriveInputError
+from .errors import DriveInputError, finite_number
 from .files import check_folder_name, prepare_output_dir
 from .parameters import load_parameters
 
@@ -17,20 +16,16 @@ SOLUTION_FILE = "exudyn_solution.sol"  # what `run --solution-file` leaves in th
 PARAMS_FILE = "params.toml"  # the run's parameter file, copied beside it (when one was given)
 
 
-def _number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def _check(frames: int, scale: float | None, fps: float, size=(800, 600)) -> None:
     """The animation's options (named as the command line names them: the API takes the same)."""
-    if not _number(frames) or int(frames) != frames or frames < 1:
+    if not finite_number(frames) or int(frames) != frames or frames < 1:
         raise DriveInputError(f"option --frames = {frames!r}: expected a number of frames >= 1")
-    if scale is not None and not (_number(scale) and scale > 0):
+    if scale is not None and not (finite_number(scale) and scale > 0):
         raise DriveInputError(f"option --scale = {scale!r}: expected a positive magnification of the deformation")
-    if not (_number(fps) and 0 < fps <= 100):
+    if not (finite_number(fps) and 0 < fps <= 100):
         raise DriveInputError(f"option --fps = {fps!r}: expected frames per second in (0, 100]")
     if not (isinstance(size, (tuple, list)) and len(size) == 2
-            and all(_number(x) and int(x) == x and 16 <= x <= 8192 for x in size)):
+            and all(finite_number(x) and int(x) == x and 16 <= x <= 8192 for x in size)):
         raise DriveInputError(f"size = {size!r}: expected (width, height) in pixels, 16 to 8192 each")
 
 
@@ -60,7 +55,7 @@ def animate_run(model: DriveModel, out: str | Path, t_end: float = 0.02, frames:
     _check(frames, scale, fps, size)
     check_engine_options("exudyn", {k: v for k, v in options.items() if k != "output_step"})
     step = options.get("output_step", 1e-4)
-    if _number(t_end) and _number(step) and t_end > 0 and step > 0 and frames > round(t_end / step) + 1:
+    if finite_number(t_end) and finite_number(step) and t_end > 0 and step > 0 and frames > round(t_end / step) + 1:
         raise DriveInputError(f"option --frames = {frames}: the run has {round(t_end / step) + 1} samples (t_end = "
                               f"{t_end:g} s every {step:g} s); expected at most that many frames, or a longer --t-end")
     prepare = _prepare_after(out, overwrite)
@@ -89,7 +84,7 @@ def animate_mode(model: DriveModel, mode: int, out: str | Path, frames: int = 24
     _check(frames, scale, fps, size)
     und = undamped_modes(model)
     n = len(und.frequencies_hz)
-    if not _number(mode) or int(mode) != mode or not 1 <= mode <= n:
+    if not finite_number(mode) or int(mode) != mode or not 1 <= mode <= n:
         raise DriveInputError(f"option --mode = {mode!r}: expected a mode number 1 ... {n} (exudyn-drive modes)")
     k = int(mode) - 1
     prepare = _prepare_after(out, overwrite)

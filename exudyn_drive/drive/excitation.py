@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import DriveInputError
+from ..errors import DriveInputError, finite_number
 from ..parameters.schema import DriveParameters
 from . import dofs
 from .ops import NUMPY, Ops
@@ -33,8 +33,7 @@ class ShortCircuitTorque:
         M_steady = 2.0 * mu0 * op.N0 * p.wheel_rail.r * g.r_P / g.r_G  # omega_W / omega_M = r_P / r_G
         M0 = sc.amplitude_ratio * M_steady
         phase = sc.phase if phase is None else phase
-        if not (phase == "continuous" or (isinstance(phase, (int, float, np.floating)) and not isinstance(phase, bool)
-                                          and np.isfinite(phase))):
+        if not (phase == "continuous" or finite_number(phase)):
             raise DriveInputError(f"phase = {phase!r}: expected the fault's phase Omega dt, a finite angle in rad, "
                                   "or 'continuous'")
         if phase == "continuous":

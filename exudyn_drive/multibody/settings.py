@@ -11,7 +11,7 @@ from __future__ import annotations
 import difflib
 from typing import Any
 
-from ..errors import DriveInputError
+from ..errors import DriveInputError, finite_number
 
 # fixed by the run itself (t_end, h, output_step), not by a change of the settings
 RUN_FIELDS = {"timeIntegration.endTime": "t_end", "timeIntegration.numberOfSteps": "t_end / h",
@@ -94,7 +94,7 @@ def solver_settings(t_end: float, h: float, output_step: float, spectral_radius:
     """The settings of one run: the drive's defaults, or the caller's SimulationSettings, then a dict of changes."""
     import exudyn as exu
 
-    if not (isinstance(spectral_radius, (int, float)) and 0.0 <= spectral_radius <= 1.0):
+    if not (finite_number(spectral_radius) and 0.0 <= spectral_radius <= 1.0):
         raise DriveInputError(f"spectral_radius = {spectral_radius!r}: expected the generalized-alpha spectral "
                               "radius, a number from 0 to 1")
     base, changes = None, None

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..drive.gear import CONTACT
 from ..drive.model import DriveModel
-from ..errors import DriveInputError
+from ..errors import DriveInputError, finite_number
 from ..results import RunResult
 from .events import EventTracker
 from .sensors import add_coordinate_record, add_paper_sensors, paper_sensor_signals
@@ -81,8 +81,7 @@ def _callers_post_step(mbs):
 
 def _check_outputs(graphics, solution_file) -> None:
     """graphics: True, False or a positive deformation scale; solution_file: a file name (not a folder, not empty)."""
-    if not (isinstance(graphics, bool) or (isinstance(graphics, (int, float)) and np.isfinite(graphics)
-                                           and graphics > 0)):
+    if not (isinstance(graphics, bool) or (finite_number(graphics) and graphics > 0)):
         raise DriveInputError(f"graphics = {graphics!r}: expected True, False or a positive deformation scale")
     if solution_file is not None:
         if not isinstance(solution_file, (str, Path)) or not str(solution_file).strip():

@@ -14,17 +14,15 @@ import difflib
 import errno
 import functools
 import math
-import numbers
 import os
 import stat
-import sys
 import tomllib
 import typing
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..errors import DriveInputError
+from ..errors import DriveInputError, finite_number
 from .schema import DriveParameters
 from .units import to_si
 
@@ -137,15 +135,6 @@ def _merge(base: dict, override: dict, prefix: str, errors: list[str]) -> dict:
     return out
 
 
-def _finite_number(x: Any) -> bool:
-    """A finite real number (int, float, numpy's) that converts to a float (a 400-digit integer does not)."""
-    if isinstance(x, bool) or not isinstance(x, numbers.Real):
-        return False
-    if isinstance(x, numbers.Integral):
-        return abs(int(x)) <= sys.float_info.max
-    return math.isfinite(float(x))
-
-
 def _fmt(value: Any) -> str:
     """A value as the user would write it, in one line of bounded length: floats in %g form."""
     if isinstance(value, float):
@@ -184,7 +173,7 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
                 errors.append(f"key {name!r} = {_fmt(value)}: expected one of {list(meta['choices'])}{hint}")
                 return None
             return value
-        if check == "choice_or_number" and _finite_number(value):
+        if check == "choice_or_number" and finite_number(value):
             si_unit = meta["number_unit"]
             unit = unit or si_unit
             check = "any"
@@ -199,7 +188,7 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
         return None
     if check.startswith("list") or check.startswith("vec3"):
         n = 3 if check.startswith("vec3") else meta.get("length")
-        if not isinstance(value, (list, tuple)) or not all(_finite_number(x) for x in value):
+        if not isinstance(value, (list, tuple)) or not all(finite_number(x) for x in value):
             errors.append(f"key {name!r} = {_fmt(value)}: expected a list of finite numbers in {si_unit}")
             return None
         if n is not None and len(value) != n:
@@ -212,7 +201,7 @@ def _convert(name: str, entry: dict, meta: dict, errors: list[str]) -> Any:
             errors.append(f"key {name!r} = {_fmt(value)}: expected every entry >= 0 {si_unit}")
             return None
         return tuple(float(x) * factor for x in value)
-    if not _finite_number(value):
+    if not finite_number(value):
         errors.append(f"key {name!r} = {_fmt(value)}: expected a finite number in {unit or si_unit}")
         return None
     x = float(value) * factor
