@@ -67,7 +67,7 @@ def apply_changes(sim, changes: dict) -> None:
     for path, value in _flatten(changes).items():
         if path in RUN_FIELDS:
             raise DriveInputError(f"simulation setting {path!r}: set by the run ({RUN_FIELDS[path]}), not here")
-        obj, tree, walked = sim, sim.GetDictionary(), []
+        tree, walked = sim.GetDictionary(), []
         parts = path.split(".")
         for part in parts:
             if not isinstance(tree, dict) or part not in tree:
@@ -81,13 +81,24 @@ def apply_changes(sim, changes: dict) -> None:
         if isinstance(tree, dict):
             raise DriveInputError(f"simulation setting {path!r}: is a group of settings, expected one of its "
                                   f"fields {sorted(tree)}")
-        for part in parts[:-1]:
-            obj = getattr(obj, part)
         try:
-            setattr(obj, parts[-1], value)
+            setattr(_owner(sim, path), parts[-1], value)
         except Exception as e:  # Exudyn's own type check (ExudynTypeError) names the expected type
             raise DriveInputError(f"simulation setting {path!r} = {value!r}: {str(e).splitlines()[0]}") from None
 
+
+
+def _owner(sim, path: str):
+    """The settings group that holds the dotted field ``path`` ('timeIntegration.endTime' -> sim.timeIntegration)."""
+    obj = sim
+    for part in path.split(".")[:-1]:
+        obj = getattr(obj, part)
+    return obj
+
+
+def get_setting(sim, path: str):
+    """The value of the dotted field ``path`` of SimulationSettings ``sim``."""
+    return getattr(_owner(sim, path), path.rsplit(".", 1)[-1])
 
 def solver_settings(t_end: float, h: float, output_step: float, spectral_radius: float = 1.0, sparse: bool = True,
                     verbose: bool = False, simulation_settings=None):

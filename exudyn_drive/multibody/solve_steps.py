@@ -70,9 +70,9 @@ def assemble_for_solve(drive: ExudynDrive, before_solve, solution_file: str | Pa
     if before_solve is not None:
         import exudyn as exu
 
-        from .settings import RUN_FIELDS
+        from .settings import RUN_FIELDS, get_setting
 
-        fixed = {f: _setting(drive.simulation_settings, f) for f in RUN_FIELDS}
+        fixed = {f: get_setting(drive.simulation_settings, f) for f in RUN_FIELDS}
         try:
             before_solve(drive)
         except Exception as e:
@@ -82,21 +82,14 @@ def assemble_for_solve(drive: ExudynDrive, before_solve, solution_file: str | Pa
             raise DriveInputError(f"before_solve set drive.simulation_settings to {type(sim).__name__}: expected "
                                   "exudyn.SimulationSettings (change its fields instead)")
         for f, value in fixed.items():
-            if _setting(sim, f) != value:
+            if get_setting(sim, f) != value:
                 raise DriveInputError(f"before_solve changed the simulation setting {f!r} from {value!r} to "
-                                      f"{_setting(sim, f)!r}: it is set by the run ({RUN_FIELDS[f]}), not here")
+                                      f"{get_setting(sim, f)!r}: it is set by the run ({RUN_FIELDS[f]}), not here")
         try:
             drive.mbs.Assemble()
         except Exception as e:  # an item before_solve added that does not fit (Exudyn's ModelError)
             why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise DriveInputError(f"before_solve: the system does not assemble with what it added: {why}") from e
-
-
-def _setting(sim, path: str):
-    obj = sim
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return obj
 
 
 def _check_run(t_end: float, h: float, output_step: float) -> None:
