@@ -43,11 +43,19 @@ def record_checksum(record: dict) -> str:
     return hashlib.sha256(_canonical({k: v for k, v in record.items() if k != "sha256"}).encode()).hexdigest()
 
 
+def not_a_file(path: Path) -> bool:
+    """Whether something other than a regular file (a folder, a pipe) is where a case file belongs."""
+    try:
+        return not stat.S_ISREG(os.stat(path).st_mode)
+    except FileNotFoundError:
+        return False
+
+
 def load_case(path: Path, spec: dict | None = None) -> tuple[dict | None, str]:
     """(record, "") of a stored case, or (None, why): "absent", "not a file" (a folder or a pipe: never opened,
     a pipe would block), "unreadable", "checksum", "other spec"."""
     try:
-        if not stat.S_ISREG(os.stat(path).st_mode):
+        if not_a_file(path):
             return None, "not a file"
         text = path.read_text()
     except FileNotFoundError:

@@ -42,7 +42,7 @@ from .cases import Case, SweepConfig, case_id, case_spec, check_case, check_in_c
 from .executors import check_execution, completed, describe, make_executor
 from .limits import check_cases
 from .provenance import code_version
-from .store import CASES_DIR, RESULTS_CSV, case_path, load_case, write_case, write_csv
+from .store import CASES_DIR, RESULTS_CSV, case_path, load_case, not_a_file, write_case, write_csv
 
 Evaluator = Callable[[dict], dict]
 
@@ -175,11 +175,11 @@ def _run_locked(cases, config, evaluate, out: Path, workers, cluster, executor, 
     records: dict[str, dict] = {}
     todo = []
     for cid, s in specs.items():
-        rec, why = load_case(case_path(out, cid), s) if resume else (None, "")
-        if why == "not a file" or (not resume and os.path.lexists(case_path(out, cid))
-                                   and not os.path.isfile(case_path(out, cid))):
-            raise OutputError(f"case file {str(case_path(out, cid))!r}: is not a regular file (a folder or a pipe?); "
+        path = case_path(out, cid)
+        if not_a_file(path):  # before reading (a pipe would block) and whether or not the case is reused
+            raise OutputError(f"case file {str(path)!r}: is not a regular file (a folder or a pipe?); "
                               "expected a case file or nothing there: remove it")
+        rec, why = load_case(path, s) if resume else (None, "")
         if why in ("checksum", "other spec", "unreadable"):
             report.recomputed[cid] = why
         if rec is None or (retry_incomplete and not rec.get("complete", True)):
