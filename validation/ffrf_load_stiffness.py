@@ -36,7 +36,6 @@ from exudyn_drive.crosscheck.validate_ffrf import PAPER_SIGNALS, dynamic_signals
 from exudyn_drive.drive import dofs
 from exudyn_drive.drive.model import DriveModel
 from exudyn_drive.files import write_atomic
-from exudyn_drive.multibody.ffrf.steady import at_rest
 
 CONNECTOR_GROUPS = {"clutches": ("disc_clutch", "claw_clutch"), "bearings B1, B2": ("bearing_B1", "bearing_B2"),
                     "silent blocks": ("silent_block_A", "silent_block_B", "silent_block_C"),
@@ -49,14 +48,10 @@ def tangent_by_item(model: DriveModel, progress=print, turn: float = 0.0) -> tup
     """The tangent stiffness at the FFRF's static equilibrium and its parts by item; the basis V; the FFRF bodies.
 
     ``turn`` [rad]: the drive rolled rigidly first (the rotor turned by ``turn``, the wheel side in the gear ratio)."""
-    b = static_drive(model)
-    V = ritz_basis(model, b.bodies)
     psi = model.rigid_mode
     q0 = model.static_state + turn / psi[dofs.index("phi_6")] * psi
-    if turn:  # as static_drive places it at the static state
-        at_rest(b, q0)
-        b.mbs.Assemble()
-        b.hub.pre_step(b.mbs, 0.0)
+    b = static_drive(model, q=q0)
+    V = ritz_basis(model, b.bodies)
     T = StaticTangent(b, V, q0=q0)
     eta = np.zeros(V.shape[1])
     J, Q0, xs = T.linear_part(eta)

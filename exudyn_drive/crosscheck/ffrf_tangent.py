@@ -34,10 +34,10 @@ EPS = 1e-6  # finite-difference step of J and df/deta (eta: m, rad, modal units)
 EPS_CURVATURE = 1e-4  # step of the second differences of f . x(eta)
 
 
-def static_drive(model: DriveModel, loaded: bool = True) -> FFRFDriveBuilder:
+def static_drive(model: DriveModel, loaded: bool = True, q: np.ndarray | None = None) -> FFRFDriveBuilder:
     """The finite-rotation drive at rest (linear mesh and creep): under the steady loads at the linear static
-    state, or (``loaded=False``) without the motor torque at the reference configuration (q = 0; the creep's
-    static force is then left out by `StaticTangent`, ``zeroed``)."""
+    state (or at the paper state ``q``), or (``loaded=False``) without the motor torque at the reference
+    configuration (q = 0; the creep's static force is then left out by `StaticTangent`, ``zeroed``)."""
     import exudyn as exu
 
     mbs = exu.SystemContainer().AddSystem()
@@ -46,7 +46,9 @@ def static_drive(model: DriveModel, loaded: bool = True) -> FFRFDriveBuilder:
                          torque=torque, backlash=False, creep="linear")
     b.build()
     mbs.Assemble()
-    at_rest(b, model.static_state if loaded else np.zeros(dofs.N_DOF))
+    if q is None:
+        q = model.static_state if loaded else np.zeros(dofs.N_DOF)
+    at_rest(b, q)
     mbs.Assemble()
     b.hub.pre_step(mbs, 0.0)
     return b
