@@ -20,7 +20,7 @@ from .results import RunResult
 ENGINES = ("exudyn", "matrix")
 # options each engine takes besides model, mesh, t_end, output_step (see run_matrix / run_exudyn)
 ENGINE_OPTIONS = {
-    "matrix": ("solver", "modes", "h"),
+    "matrix": ("solver", "modes", "h", "event_step"),
     "exudyn": ("h", "mesh_law", "creep", "stator", "rings", "bodies", "cb_modes", "spectral_radius",
                "track_events", "sparse", "q0", "before_solve", "simulation_settings", "verbose",
                "exudyn_sensor_dir", "solution_file", "graphics"),
@@ -58,6 +58,14 @@ def check_run_arguments(engine: str, t_end, output_step, options: dict) -> None:
                               or not 1 <= modes <= dofs.N_DOF):
         raise DriveInputError(f"modes = {modes!r}: expected an integer number of master modes from 1 to "
                               f"{dofs.N_DOF}, or None (the full model)")
+    event_step = options.get("event_step")
+    if event_step is not None:
+        if options.get("solver", "exact") != "exact":
+            raise DriveInputError(f"event_step = {event_step!r}: only the exact solver has an event grid; expected "
+                                  "no event_step (or solver='exact')")
+        if not finite_number(event_step) or event_step < output_step * (1 - 1e-12):
+            raise DriveInputError(f"event_step = {event_step!r}: expected a time in s of at least output_step = "
+                                  f"{output_step:g} s (the event grid is 2^e output steps), or None")
     h = options.get("h")
     if engine == "matrix" and h is not None and options.get("solver", "exact") == "exact":
         raise DriveInputError(f"h = {h!r}: the exact propagator has no integration step; expected no h "
@@ -82,7 +90,8 @@ def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", 
              output_step: float = 1e-4, **options) -> RunResult:
     """Simulate the short circuit of ``model`` on one engine; the same `RunResult` either way.
 
-    matrix options: solver ("exact" | "implicit"), modes (condensed model, eq. 36-38), h (implicit step).
+    matrix options: solver ("exact" | "implicit"), modes (condensed model, eq. 36-38), h (implicit step),
+    event_step (the exact solver's longest event-grid step; default 1.7 / omega_mesh, `reference.exact`).
     exudyn options: h (time step, default 1e-5 s), mesh_law ("symbolic" | "python"), creep
     ("linear" | "nonlinear"), stator and rings ("linear" | "rigid"), bodies ("full" |
     "craig_bampton") and cb_modes, spectral_radius, track_events, sparse, q0 (`multibody.solve.run_exudyn`).

@@ -88,14 +88,67 @@ def test_linear_and_backlash_runs_coincide_until_the_first_opening(model):
     assert np.abs(lin.y[:, -1] - bl.y[:, -1]).max() > 1e-3 * scale
 
 
-def test_output_step_does_not_change_the_solution(model):
+@pytest.mark.parametrize("event_step", [None, "output"], ids=["default event grid", "event grid = output grid"])
+def test_output_step_does_not_change_the_solution(model, event_step):
+    """10 kHz against 40 kHz output: with the default event grid (1.05e-4 s here) both search the same grid;
+    with the event grid on the output grid the 40 kHz run searches one four times finer."""
     s = build_system(model, "backlash")
     a = propagate_exact(s, 0.03, 1e-4)
-    b = propagate_exact(s, 0.03, 2.5e-5)
+    b = propagate_exact(s, 0.03, 2.5e-5, event_step=2.5e-5 if event_step else None)
+    assert b.info["event_grid_stride"] == (1 if event_step else 4)
     np.testing.assert_allclose(b.y[:, ::4], a.y, atol=1e-9 * np.abs(a.y).max())
     assert len(a.events) == len(b.events) > 2
     for ea, eb in zip(a.events, b.events):
         assert ea.time == pytest.approx(eb.time, abs=1e-12)
+
+
+def test_output_finer_than_the_event_grid_equals_the_search_on_the_output_grid(model):
+    """100 kHz output on the default event grid (8 output steps) against the event search on every output step
+    (the propagator before the event grid was decoupled from the output): same regime changes, event times to
+    1e-12 s, states to 1e-9 of their peaks (measured over the 0.2 s fault: 7.5e-16 s, 1.1e-13 (q),
+    1.6e-10 (q'), which is the propagator's own rounding: q' is right to 2e-10 against extended precision)."""
+    s = build_system(model, "backlash")
+    fine = propagate_exact(s, 0.03, 1e-5, event_step=1e-5)
+    grid = propagate_exact(s, 0.03, 1e-5)
+    assert (fine.info["event_grid_stride"], grid.info["event_grid_stride"]) == (1, 8)
+    assert [(e.before, e.after) for e in grid.events] == [(e.before, e.after) for e in fine.events]
+    assert len(grid.events) > 2
+    assert max(abs(a.time - b.time) for a, b in zip(grid.events, fine.events)) < 1e-12
+    np.testing.assert_allclose(grid.y, fine.y, atol=1e-9 * np.abs(fine.y).max())
+    np.testing.assert_allclose(grid.yd, fine.yd, atol=1e-9 * np.abs(fine.yd).max())
+
+
+@pytest.mark.parametrize("t_end", [0.03003, 0.02997])
+def test_a_run_ending_inside_an_event_grid_step(model, t_end):
+    """t_end not on the event grid (3 and 5 output steps past its last point): the last output steps are
+    checked and filled one by one; the run equals the same stretch of a longer run."""
+    s = build_system(model, "backlash")
+    tr = propagate_exact(s, t_end, 1e-5)
+    long = propagate_exact(s, 0.031, 1e-5)
+    n = int(round(t_end / 1e-5)) + 1
+    assert tr.t.size == n and tr.complete and tr.info["event_grid_stride"] == 8
+    np.testing.assert_allclose(tr.y, long.y[:, :n], atol=1e-12 * np.abs(long.y).max())
+    np.testing.assert_allclose(tr.yd, long.yd[:, :n], atol=1e-10 * np.abs(long.yd).max())
+    assert [e.time for e in tr.events] == pytest.approx([e.time for e in long.events if e.time <= t_end], abs=1e-15)
+
+
+def test_energy_check_on_the_event_grid_stops_at_the_grid_point_after_the_growth(model):
+    """A 100 kHz trajectory is checked at every 8th sample: an energy jump put in at sample 13 stops the run at
+    sample 16, the first point of the event grid after it (the same resolution as a 12.5 kHz run)."""
+    from exudyn_drive.reference.run import energy_check
+    from exudyn_drive.reference.trajectory import Trajectory
+
+    s = build_system(model, "backlash")
+    tr = propagate_exact(s, 0.002, 1e-5)
+    assert tr.info["event_grid_stride"] == 8
+    yd = tr.yd.copy()
+    yd[:, 13:] *= 1e4  # kinetic energy up 1e8-fold from sample 13 on
+    bad = Trajectory(t=tr.t, y=tr.y, yd=yd, events=tr.events, solver="exact", info=tr.info, complete=True,
+                     message="")
+    out = energy_check(s, bad)
+    assert not out.complete and out.t.size == 17 and out.info["stopped_at_sample"] == 16
+    assert "t = 0.00016 s" in out.message
+    assert energy_check(s, tr) is tr
 
 
 def test_condensation_with_all_modes_reproduces_the_full_model(model):
@@ -219,15 +272,19 @@ def brute_force(s, t_end, h, sub=64):
 
 
 @pytest.mark.parametrize("stiff_mode", [False, True])
-def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mode):
+@pytest.mark.parametrize("event_step", [None, 1e-3], ids=["default event grid", "event grid = output grid"])
+def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mode, event_step):
     """Event times to 1e-13 s and states to 1e-11 of their peaks against `brute_force` (scipy expm and
     brentq, no dyadic levels, no windows, no polynomials), with every kind of regime change, several
-    per output step; the stiff mode puts the base level above 0 (descent by rows, then the leaf)."""
+    per output step; the stiff mode puts the base level above 0 (descent by rows, then the leaf) and its
+    default event grid at 8 output steps (the marked ones checked output step by output step)."""
     from exudyn_drive.reference.exact import ExactPropagator
 
     s = three_dof(stiff_mode=stiff_mode)
-    assert (ExactPropagator(s, 1e-3).base > 3) == stiff_mode
-    tr = propagate_exact(s, 0.2, 1e-3)
+    P = ExactPropagator(s, 1e-3, event_step)
+    assert (P.base > 3) == stiff_mode
+    assert P.fine == (3 if stiff_mode and event_step is None else 0)
+    tr = propagate_exact(s, 0.2, 1e-3, event_step=event_step)
     t, y, yd, events = brute_force(s, 0.2, 1e-3)
     kinds = {(e.before, e.after) for e in events}
     assert {(0, 1), (1, 2), (2, 1), (1, 0)} <= kinds and len(events) >= 20
@@ -240,8 +297,8 @@ def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mo
 
 @pytest.mark.parametrize("h", [1e-3, 2.5e-4, 1e-4])
 def test_three_dof_event_times_do_not_depend_on_the_output_step(h):
-    """The event grid, the base level and the windows all change with h; the events must not (against
-    a run at 2 ms, an output step none of the cases uses)."""
+    """The output grid, the event grid (8 ms at h = 2, 1 and 0.25 ms, 6.4 ms at 0.1 ms), the base level and the
+    windows change with h; the events must not (against a run at 2 ms, an output step none of the cases uses)."""
     s = three_dof(stiff_mode=True)
     ref = propagate_exact(s, 0.2, 2e-3)
     tr = propagate_exact(s, 0.2, h)

@@ -170,7 +170,7 @@ def test_a_numerical_failure_inside_the_propagator_becomes_an_incomplete_run(par
     monkeypatch.setattr(run, "screen_data", lambda system: None)  # let the data reach the propagator
 
     def raising(exc):
-        def propagate(system, t_end, h):
+        def propagate(system, t_end, h, event_step=None):
             raise exc
         return propagate
 

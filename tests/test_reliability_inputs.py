@@ -230,6 +230,10 @@ API_RUNS = [
     ({"h": 1e-5}, "h = 1e-05: the exact propagator has no integration step"),  # was ignored
     ({"solver": "implicit", "h": 1e-3}, "h = 0.001 s: expected a time step at most output_step = 0.0001 s"),
     ({"solver": "implicit", "h": 3e-6}, "h = 3e-06 s: expected a step that divides output_step = 0.0001 s"),
+    ({"event_step": 1e-5}, "event_step = 1e-05: expected a time in s of at least output_step = 0.0001 s"),
+    ({"event_step": "1e-3"}, "event_step = '1e-3': expected a time in s of at least output_step"),
+    ({"event_step": float("inf")}, "event_step = inf: expected a time in s"),
+    ({"solver": "implicit", "event_step": 1e-3}, "event_step = 0.001: only the exact solver has an event grid"),
 ]
 
 

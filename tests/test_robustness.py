@@ -91,6 +91,12 @@ def test_a_diverging_run_says_so_and_keeps_what_it_has():
     tr = propagate_exact(s, t_end=1.0, h=1e-3)
     assert not tr.complete and tr.message.startswith("diverged")
     assert 10 < tr.t.size < 1001 and np.all(np.isfinite(tr.y))
+    # at 5 ms output the event grid is 2 output steps (10 ms): stopped on it, at the first point beyond the limit
+    tr = propagate_exact(s, t_end=1.0, h=5e-3)
+    assert tr.info["event_grid_stride"] == 2
+    assert not tr.complete and tr.message.startswith("diverged: mesh deformation")
+    d = np.abs(s.c @ tr.y)
+    assert tr.t.size % 2 == 1 and d[-1] > 1.0 >= d[:-2].max() and np.all(np.isfinite(tr.y))
 
 
 def _assert_whole_or_nothing(out):

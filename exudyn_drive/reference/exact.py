@@ -13,21 +13,25 @@ b is 1 on the back flank: its load -k_G u_G c is the last column of A, so contac
 flank share one matrix and the gap has the other (A_gap = A_contact + u ell^T, the mesh spring
 taken out); their powers expm(A h / 2^l) come from `transition.py`.
 
-Events. Regime changes (delta = c^T y crossing 0 or -u_G) are looked for on the grid of the
-output step h: on each interval, a change of regime at its end or a cubic Hermite interpolant
-of delta (values and rates at both ends) leaving the regime marks it. A marked interval is
-split into halves h / 2^j, and only the marked halves further, down to h / 2^MAX_LEVEL
-(1e-10 s at h = 1e-4 s). Below the base level of the matrices the halves are checked on the
-Taylor polynomial of delta (`leaf.py`); the event time is the root of the cubic Hermite
+Events. Regime changes (delta = c^T y crossing 0 or -u_G) are looked for on the event grid,
+of step h = 2^e h_out (h_out the output step): the longest such step within event_step, by
+default EVENT_GRID_RESOLUTION / omega_mesh (1.05e-4 s at the default data: the 10 kHz output
+grid; e = 3 at 100 kHz output, e = 0 for output at 10 kHz or coarser). On each interval, a
+change of regime at its end or a cubic Hermite interpolant of delta (values and rates at both
+ends) leaving the regime marks it. A marked interval is checked output step by output step in
+the same way, and a marked output step is split into halves h_out / 2^j, and only the marked
+halves further, down to h_out / 2^MAX_LEVEL (1e-10 s at h_out = 1e-4 s). Below the base level
+of the matrices the halves are checked on the Taylor polynomial of delta (`leaf.py`); the event time is the root of the cubic Hermite
 interpolant of delta in the last half (its error is of order (omega tau)^4 tau, far below
 1e-16 s), and the state is carried across the root exactly: the old regime up to it, the new
 one after it, as a correction of the old regime's state at the end of the interval.
 
 Propagation. Stretches without events are not stepped by h: the states at window starts
-follow by expm(A M h) (M = 2^p output steps), delta and its rate at the M grid points in
+follow by expm(A M h) (M = 2^p event-grid steps), delta and its rate at the M grid points in
 between by M precomputed rows ell^T expm(A j h) (the checks above, vectorized), and the states
-on the output grid at the end, by products of expm(A h) with the states of every window at
-once (matrix-matrix instead of matrix-vector products).
+on the output grid at the end, by products of expm(A h) and expm(A h_out) with the states of
+every window at once (matrix-matrix instead of matrix-vector products). The output does not
+change the event search: output steps of h and of h / 2^e give the same events and states.
 """
 from __future__ import annotations
 
@@ -45,7 +49,11 @@ from .system import PiecewiseLinearSystem
 from .trajectory import Trajectory
 from .transition import Flow, base_level, beta_table, column_norm, taylor_terms
 
-MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s
+MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s (levels below the output step)
+# The event grid's step is at most this over the mesh frequency omega_mesh = sqrt(k_G c^T M^-1 c): 1.63 is the
+# default data's 10 kHz output grid (omega_mesh = 16265 rad/s), whose events finer output grids reproduce to
+# 8e-14 s. A finer output step than that is filled in between the points of the event grid.
+EVENT_GRID_RESOLUTION = 1.7
 WINDOW_SPAN = {"stiff": 1.6e-3, "gap": 4e-4}  # s: the event-free stretch one state product spans
 MAX_WINDOW_LEVEL = 6  # at most 64 output steps per window
 CHUNK = 7  # levels checked at once inside a marked interval (2^7 intervals)
@@ -110,6 +118,20 @@ def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> flo
     return float(x)
 
 
+_NO_HIT = np.empty(0, dtype=int)
+
+
+def event_grid_level(h_out: float, limit: float, norm: float) -> int:
+    """The largest e >= 0 with h_out 2^e <= limit (the event grid, 2^e output steps) and expm(A h_out) among
+    the flow's levels (e at most the base level of the event grid's step; norm = |A|_1)."""
+    e = 0
+    while h_out * 2.0 ** (e + 1) <= limit * (1 + 1e-9) and e < MAX_LEVEL:
+        e += 1
+    while e > base_level(norm, h_out * 2.0**e):
+        e -= 1
+    return e
+
+
 def _modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(omega^2, V, V^T K V) of the undamped modes of (K, M), V^T M V = I (read-only: they may be shared)."""
     w2, V = sl.eigh(K, M)
@@ -120,12 +142,18 @@ def _modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 class ExactPropagator:
-    """Propagates a `PiecewiseLinearSystem` exactly; output (and event grid) every h."""
+    """Propagates a `PiecewiseLinearSystem` exactly; output every h, event grid 2^e h (`event_grid_level`).
 
-    def __init__(self, system: PiecewiseLinearSystem, h: float):
+    event_step: the longest step of the event grid [s], at least h (None: EVENT_GRID_RESOLUTION / omega_mesh;
+    h itself: every output interval is checked, as a finer search for shallow grazes needs).
+    """
+
+    def __init__(self, system: PiecewiseLinearSystem, h: float, event_step: float | None = None):
         if not (np.isfinite(h) and h > 0):
             raise ValueError(f"output step h = {h}: expected a positive time step in s")
-        self.system, self.h = system, float(h)
+        if event_step is not None and not (np.isfinite(event_step) and event_step >= h):
+            raise ValueError(f"event_step = {event_step}: expected a time step in s of at least the output step {h}")
+        self.system, self.h_out = system, float(h)
         t_init = _time.perf_counter()
         self._modes_key = cache.digest(system.K, system.M)
         with _blas_limit():
@@ -149,8 +177,11 @@ class ExactPropagator:
         if system.backlash:
             self.A["gap"] = self.A["stiff"] + np.outer(self.u, self.ell)
         norm = max(column_norm(A) for A in self.A.values())
+        limit = event_step if event_step is not None else EVENT_GRID_RESOLUTION / max(float(omega_mesh), 1e-300)
+        self.fine = event_grid_level(self.h_out, limit, norm)
+        self.h = self.h_out * 2.0**self.fine  # the event grid: 2^fine output steps
         self.base = base_level(norm, self.h)
-        self.max_level = max(MAX_LEVEL, self.base)
+        self.max_level = max(MAX_LEVEL + self.fine, self.base)
         K = taylor_terms(norm * self.h / 2.0**self.base)
         beta = cache.cached("beta_table", cache.digest(K), lambda: beta_table(K))
         self.leaf = LeafSolver(K, beta, self._check, _hermite_root, system.u_G, self.base,
@@ -242,6 +273,26 @@ class ExactPropagator:
             if i == n:
                 return Z, r
 
+    def _fine_steps(self, Z: np.ndarray, r: int, k: int, count: int, events: list, windows: list
+                    ) -> tuple[np.ndarray, int]:
+        """``count`` (at most 2^fine) output steps from output point k (state Z, regime r), each checked as the
+        event grid's steps are; the marked ones refined by `_block`. Appends the windows of their points."""
+        e, i = self.fine, 0
+        while i < count:
+            F = self.flow(r)
+            D = F.rows(e, e, self.ell, self.ell_dot)[:2 * (count - i)] @ Z
+            d = np.concatenate([[self.ell @ Z], D[0::2]])
+            v = np.concatenate([[self.ell_dot @ Z], D[1::2]]) * self.h_out
+            hit = np.flatnonzero(marked(r, d, v, self.system.u_G)) if self.system.backlash else _NO_HIT
+            if not hit.size:
+                windows.append((k + i, count - i, r, Z))
+                return self._jump(F, Z, count - i, e), r
+            j = int(hit[0])
+            windows.append((k + i, j + 1, r, Z))  # up to the start of the marked output step
+            Z, r = self._block(e, self._jump(F, Z, j, e), r, (k + i + j) * self.h_out, events)
+            i += j + 1
+        return Z, r
+
     def _jump(self, F: Flow, Z: np.ndarray, m: int, level: int = 0) -> np.ndarray:
         """The state m intervals of level ``level`` on (no event in between), by the binary digits of m."""
         while m:
@@ -288,13 +339,13 @@ class ExactPropagator:
         out[:, 2 * n:] = Z[:, 2 * n:]
         return out
 
-    def _physical_step(self, key: str) -> np.ndarray:
-        """expm(A h) of a flow in the coordinates [y, y', z, 1, b]: T Phi T^-1, T^-1 from V^T M V = I."""
-        return cache.cached("physical_step", self._flow_keys[key] + self._modes_key,
-                            lambda: self._compute_physical_step(key))
+    def _physical_step(self, key: str, level: int) -> np.ndarray:
+        """expm(A h / 2^level) of a flow in the coordinates [y, y', z, 1, b]: T Phi T^-1, T^-1 from V^T M V = I."""
+        return cache.cached("physical_step", self._flow_keys[key] + self._modes_key + cache.digest(level),
+                            lambda: self._compute_physical_step(key, level))
 
-    def _compute_physical_step(self, key: str) -> np.ndarray:
-        P, n, V = self._flows[key].matrix(0), self.n, self.V
+    def _compute_physical_step(self, key: str, level: int) -> np.ndarray:
+        P, n, V = self._flows[key].matrix(level), self.n, self.V
         VtM = V.T @ self.system.M
         Q = np.empty_like(P)
         Q[:n] = (V / self.scale) @ P[:n]
@@ -307,26 +358,41 @@ class ExactPropagator:
         out.setflags(write=False)
         return out
 
+    @staticmethod
+    def _chain(out: np.ndarray, starts: np.ndarray, counts: np.ndarray, stride: int, PT: np.ndarray) -> None:
+        """out[s + j stride] = out[s + (j - 1) stride] @ PT for j = 1..count - 1 of every (s, count), all s at once
+        (the rows longest first, so that each product takes a leading block of them)."""
+        order = np.argsort(-counts, kind="stable")
+        starts, counts = starts[order], counts[order]
+        states, work = out[starts], np.empty((starts.size, PT.shape[1]))  # two buffers, in turn
+        for j in range(1, int(counts[0]) if counts.size else 0):
+            m = int(np.searchsorted(-counts, -j, side="left"))  # the rows with count > j
+            np.matmul(states[:m], PT, out=work[:m])
+            out[starts[:m] + j * stride] = work[:m]
+            states, work = work, states
+
     def _fill(self, windows: list, nt: int) -> np.ndarray:
-        """All grid states (nt, N) in the coordinates [y, y', z, 1, b]: each window's start from its modal
-        state, then expm(A h) (in these coordinates) times the last state of every window at once."""
+        """All output states (nt, N) in the coordinates [y, y', z, 1, b]: each window's start from its modal
+        state, then products with the physical step matrices and the states of every window at once. With an
+        event grid of g > 1 output steps: first the event-grid points of every window (expm(A g h_out)), then
+        the output points after each of them (expm(A h_out)), both as products over all windows."""
         out = np.empty((nt, self.N))
-        starts_all = np.array([w[0] for w in windows])
-        out[starts_all] = self._to_physical(np.array([w[3] for w in windows]))
+        out[np.array([w[0] for w in windows])] = self._to_physical(np.array([w[3] for w in windows]))
+        g = 2**self.fine
         groups: dict[str, list] = {}
         for k0, count, r, _ in windows:
             if count > 1:
-                groups.setdefault(FLOW_OF[r], []).append((count, k0))
+                groups.setdefault(FLOW_OF[r], []).append((k0, count))
         for key, group in groups.items():
-            group.sort(key=lambda w: -w[0])
-            counts = np.array([w[0] for w in group])
-            starts = np.array([w[1] for w in group])
-            PT = self._physical_step(key).T
-            states = out[starts]  # the windows' states at step j - 1, longest windows first
-            for j in range(1, int(counts[0])):
-                m = int(np.searchsorted(-counts, -j, side="left"))  # the windows with count > j
-                states = states[:m] @ PT
-                out[starts[:m] + j] = states
+            k0s, counts = np.array([w[0] for w in group]), np.array([w[1] for w in group])
+            if g == 1:
+                self._chain(out, k0s, counts, 1, self._physical_step(key, 0).T)
+                continue
+            coarse = (counts - 1) // g + 1  # event-grid points of each window (its start included)
+            self._chain(out, k0s, coarse, g, self._physical_step(key, 0).T)
+            points = np.repeat(k0s, coarse) + g * (np.arange(coarse.sum()) - np.repeat(np.cumsum(coarse) - coarse, coarse))
+            after = np.minimum(g, np.repeat(k0s + counts, coarse) - points)  # the point and its output points after it
+            self._chain(out, points, after, 1, self._physical_step(key, self.fine).T)
         return out
 
     # ---- public ----
@@ -345,11 +411,11 @@ class ExactPropagator:
             return self._run(t_end, y0, yd0)
 
     def _run(self, t_end: float, y0: np.ndarray | None, yd0: np.ndarray | None) -> Trajectory:
-        s, h = self.system, self.h
+        s, h_out = self.system, self.h_out
         t_wall = _time.perf_counter()
         y0 = s.y0 if y0 is None else y0
         yd0 = np.zeros(s.n) if yd0 is None else yd0
-        n_steps = int(round(t_end / h))
+        n_steps = int(round(t_end / h_out))
         for r0 in ((CONTACT, GAP) if s.backlash else (CONTACT,)):  # the matrices, timed on their own
             self.flow(r0)
         self.regimes_used.clear()
@@ -360,41 +426,55 @@ class ExactPropagator:
         limit_text = f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))"
 
         def diverged(d: float, k: int) -> str:
-            return f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * h:.6g} s exceeds {limit_text}"
+            return f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * h_out:.6g} s exceeds {limit_text}"
 
-        windows: list[tuple[int, int, int, np.ndarray]] = []  # (first grid index, count, regime, state)
+        windows: list[tuple[int, int, int, np.ndarray]] = []  # (first output index, count, regime, state)
         events: list[MeshEvent] = []
-        message, k = "", 0
+        message, k, g = "", 0, 2**self.fine  # k counts output steps; g of them make an event-grid step
         while True:
-            p = self.window_level[r]
-            M = min(2**p, n_steps - k)
-            if M == 0:
+            left = n_steps - k
+            if left == 0:
                 windows.append((k, 1, r, Z))
                 break
-            j, why, d = self._scan(r, Z, M)
-            if not j:
-                if M < 2**p:  # the last stretch, up to t_end
-                    windows.append((k, M + 1, r, Z))
+            if left < g:  # the last output steps, less than an event-grid step
+                t_ev = _time.perf_counter()
+                Z, r = self._fine_steps(Z, r, k, left, events, windows)
+                k = n_steps
+                self.timing["events"] += _time.perf_counter() - t_ev
+            else:
+                p = self.window_level[r]
+                M = min(2**p, left // g)
+                j, why, d = self._scan(r, Z, M)
+                if not j:
+                    if M < 2**p and M * g == left:  # the last stretch, up to t_end
+                        windows.append((k, M * g + 1, r, Z))
+                        break
+                    windows.append((k, M * g, r, Z))
+                    F = self.flow(r)
+                    Z, k = (F.matrix(-p) @ Z if M == 2**p else self._jump(F, Z, M)), k + M * g
+                    continue
+                if why == "nonfinite":
+                    windows.append((k, (j - 1) * g + 1, r, Z))
+                    message = f"diverged: state not finite at t = {(k + j * g) * h_out:.6g} s"
                     break
-                windows.append((k, M, r, Z))
-                Z, k = self.flow(r).matrix(-p) @ Z, k + M
-                continue
-            if why == "nonfinite":
-                windows.append((k, j, r, Z))
-                message = f"diverged: state not finite at t = {(k + j) * h:.6g} s"
-                break
-            if why == "diverged":
-                windows.append((k, j + 1, r, Z))
-                message = diverged(d, k + j)
-                break
-            windows.append((k, j, r, Z))  # the grid points up to the marked interval
-            t_ev = _time.perf_counter()
-            Z = self._jump(self.flow(r), Z, j - 1)
-            Z, r = self._event_step(Z, r, (k + j - 1) * h, events)
-            k += j
-            self.timing["events"] += _time.perf_counter() - t_ev
+                if why == "diverged":
+                    windows.append((k, j * g + 1, r, Z))
+                    message = diverged(d, k + j * g)
+                    break
+                t_ev = _time.perf_counter()
+                if g == 1:
+                    windows.append((k, j, r, Z))  # the grid points up to the marked interval
+                    Z = self._jump(self.flow(r), Z, j - 1)
+                    Z, r = self._event_step(Z, r, (k + j - 1) * h_out, events)
+                else:  # the marked event-grid step output step by output step
+                    if j > 1:
+                        windows.append((k, (j - 1) * g, r, Z))
+                    Z = self._jump(self.flow(r), Z, j - 1)
+                    Z, r = self._fine_steps(Z, r, k + (j - 1) * g, g, events, windows)
+                k += j * g
+                self.timing["events"] += _time.perf_counter() - t_ev
             if not np.all(np.isfinite(Z)):
-                message = f"diverged: state not finite at t = {k * h:.6g} s"
+                message = f"diverged: state not finite at t = {k * h_out:.6g} s"
                 break
             d = abs(float(self.ell @ Z))
             if d > self.divergence_limit:
@@ -405,19 +485,22 @@ class ExactPropagator:
         self.timing["stretches"] = t_fill - t_run - self.timing["events"]
         nt = max(k0 + count for k0, count, _, _ in windows)
         out = self._fill(windows, nt)
-        bad = np.flatnonzero(~np.isfinite(out).all(axis=1))
+        # a row with a NaN or an infinity has a non-finite sum (so has one beyond 1e307: diverged in any case);
+        # one matrix-vector product instead of a test per element
+        bad = np.flatnonzero(~np.isfinite(out @ np.ones(self.N)))
         if bad.size:
             nt = int(bad[0])
             out = out[:nt]
             if not message.startswith("diverged: state"):
-                message = f"diverged: state not finite at t = {nt * h:.6g} s"
+                message = f"diverged: state not finite at t = {nt * h_out:.6g} s"
         t_out = _time.perf_counter()
         self.timing["fill"] = t_out - t_fill
         n = self.n
         y, yd = out[:, :n].T, out[:, n:2 * n].T  # views (n, nt) of the grid states
-        t = np.arange(nt) * h
+        t = np.arange(nt) * h_out
         self.timing["output"] = _time.perf_counter() - t_out
-        info = {"h": h, "steps": nt - 1, "regimes_used": sorted(self.regimes_used), "base_level": self.base,
+        info = {"h": h_out, "event_grid_step": self.h, "event_grid_stride": g, "steps": nt - 1,
+                "regimes_used": sorted(self.regimes_used), "base_level": self.base,
                 "windows": len(windows), "wall_time_s": _time.perf_counter() - t_wall,
                 "time_s": dict(self.timing)}
         return Trajectory(t=t, y=y, yd=yd, events=tuple(events), solver="exact", info=info,
@@ -425,6 +508,7 @@ class ExactPropagator:
 
 
 def propagate_exact(system: PiecewiseLinearSystem, t_end: float, h: float = 1e-4,
-                    y0: np.ndarray | None = None, yd0: np.ndarray | None = None) -> Trajectory:
-    """Exact solution of the piecewise-linear system on [0, t_end] at output step h."""
-    return ExactPropagator(system, h).run(t_end, y0, yd0)
+                    y0: np.ndarray | None = None, yd0: np.ndarray | None = None,
+                    event_step: float | None = None) -> Trajectory:
+    """Exact solution of the piecewise-linear system on [0, t_end] at output step h (event grid: `ExactPropagator`)."""
+    return ExactPropagator(system, h, event_step).run(t_end, y0, yd0)

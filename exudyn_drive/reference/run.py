@@ -96,12 +96,21 @@ def _truncate(traj: Trajectory, k: int, message: str) -> Trajectory:
 
 
 def energy_check(system: PiecewiseLinearSystem, traj: Trajectory) -> Trajectory:
-    """`traj`, or its part up to the first sample whose energy grew beyond the work of the forces."""
-    E, P_in, P_d = system.energy_terms(traj.t, traj.y, traj.yd)
-    k = first_energy_growth(traj.t, E, P_in, P_d)
+    """`traj`, or its part up to the first sample whose energy grew beyond the work of the forces.
+
+    The exact propagator's output finer than its event grid is checked on the event grid's points (every
+    ``info["event_grid_stride"]``-th sample, and the last): the same resolution as a run at that output step,
+    without the products M q', K q, B q' at every sample (most of a 100 kHz run's time otherwise)."""
+    stride = int(traj.info.get("event_grid_stride", 1))
+    nt = traj.t.size
+    at = slice(None) if stride == 1 or nt <= 2 else np.unique(np.r_[np.arange(0, nt, stride), nt - 1])
+    t = traj.t[at]
+    E, P_in, P_d = system.energy_terms(t, traj.y[:, at], traj.yd[:, at])
+    k = first_energy_growth(t, E, P_in, P_d)
     if k is None:
         return traj
-    return _truncate(traj, k, growth_message(float(traj.t[k]), float(E[k]), float(E[0])))
+    sample = k if stride == 1 or nt <= 2 else int(at[k])
+    return _truncate(traj, sample, growth_message(float(traj.t[sample]), float(E[k]), float(E[0])))
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,19 +192,23 @@ class SystemRun(SignalAccess):
 
 
 def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact", modes: int | None = None,
-               t_end: float = 0.2, output_step: float = 1e-4, h: float = 1e-5) -> RunResult:
+               t_end: float = 0.2, output_step: float = 1e-4, h: float = 1e-5,
+               event_step: float | None = None) -> RunResult:
     """Simulate the fault with the matrix engine; output every ``output_step`` [s].
 
     solver: "exact" (event-driven exact propagator; ``h`` is not used) or "implicit" (Newmark with the
     time step ``h`` [s], output every round(output_step / h) steps); modes: master modes of the
-    condensed model (eq. 36-38), None for the full 187 DOF.
+    condensed model (eq. 36-38), None for the full 187 DOF; event_step: the exact solver's longest step of
+    the event grid [s] (`reference.exact.ExactPropagator`; None: EVENT_GRID_RESOLUTION / omega_mesh, the output
+    step when that is longer; the output step itself: regime changes looked for at every output interval).
     """
-    run = solve_matrix(model, mesh, solver, modes, t_end, output_step, h)
+    run = solve_matrix(model, mesh, solver, modes, t_end, output_step, h, event_step)
     return run.result() if isinstance(run, SystemRun) else run
 
 
 def solve_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact", modes: int | None = None,
-                 t_end: float = 0.2, output_step: float = 1e-4, h: float = 1e-5) -> "SystemRun | RunResult":
+                 t_end: float = 0.2, output_step: float = 1e-4, h: float = 1e-5,
+                 event_step: float | None = None) -> "SystemRun | RunResult":
     """`run_matrix` up to the coordinates q: its `SystemRun`, or the `RunResult` of a run that did not start
     or failed numerically (nothing beyond the start state)."""
     if solver not in SOLVERS:
@@ -210,7 +223,7 @@ def solve_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact
         if why is not None:
             return _stopped(model, mesh, name, modes, f"not started: {why}", t0)
         if solver == "exact":
-            traj = energy_check(system, propagate_exact(system, t_end, output_step))
+            traj = energy_check(system, propagate_exact(system, t_end, output_step, event_step=event_step))
         else:
             from .implicit import integrate_implicit
 
