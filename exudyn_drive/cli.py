@@ -102,6 +102,14 @@ def run_options(args: argparse.Namespace) -> dict:
     if args.cb_modes is not None and args.bodies not in ("craig_bampton", "ffrf"):
         raise DriveInputError(f"option --cb-modes = {args.cb_modes}: only with --bodies craig_bampton or ffrf")
     options = {"solver": solver, "modes": modes} if engine == "matrix" else {}
+    if args.event_step is not None:
+        if engine != "matrix" or solver != "exact":
+            raise DriveInputError(f"option --event-step = {args.event_step:g}: only the exact solver of the matrix "
+                                  "engine has an event grid (--engine matrix, --solver exact)")
+        if not (args.event_step >= step * (1 - 1e-12) and args.event_step < float("inf")):
+            raise DriveInputError(f"option --event-step = {args.event_step:g}: expected a time in s of at least the "
+                                  f"output step 1/rate = {step:g} s")
+        options["event_step"] = args.event_step
     if uses_h(engine, solver):
         options["h"] = integration_step(args.h, step)
     return {"engine": engine, "mesh": args.mesh, "t_end": args.t_end, "output_step": step, **options, **given}
@@ -232,6 +240,10 @@ def _add_run(sub) -> None:
                                     "the plain-matrix reference (exact propagator, or --solver implicit).")
     add_operating_point(sp)
     add_simulation(sp, engine_default="exudyn", modes_default=None)
+    sp.add_argument("--event-step", type=float, default=None, metavar="DT",
+                    help="matrix engine, exact solver: the longest step [s] of the grid mesh events are looked for on "
+                         "(default 1.7 / omega_mesh, 1.05e-4 s on the default data; 1/rate: every output interval, "
+                         "which also finds contact losses of a few nanometres; docs/model.md)")
     sp.add_argument("--mesh-law", choices=("symbolic", "python"), default=None,
                     help="Exudyn engine: compiled (symbolic, default) or Python user function for the mesh")
     sp.add_argument("--creep", choices=("linear", "nonlinear"), default=None,

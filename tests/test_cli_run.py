@@ -64,6 +64,17 @@ def test_output_path_that_is_a_file_is_refused(tmp_path, capsys):
     assert "exists and is not a folder" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("extra, stride", [([], 8), (["--event-step", "1e-5"], 1)])
+def test_run_at_100_khz_searches_the_event_grid_or_every_output_step(tmp_path, extra, stride):
+    """--rate 100000 on the matrix engine: mesh events looked for on every 8th output point by default,
+    on every one with --event-step 1/rate; the summary's solver statistics say which."""
+    out = tmp_path / "fine"
+    assert main(["run", "--engine", "matrix", "--rate", "100000", "--t-end", "0.01", "--no-figures", *extra,
+                 "--out", str(out)]) == 0
+    stats = json.loads((out / "summary.json").read_text())["diagnostics"]["solver_statistics"]
+    assert stats["event_grid_stride"] == stride and stats["event_grid_step"] == pytest.approx(stride * 1e-5)
+
+
 def test_run_with_craig_bampton_bodies_writes_its_files(tmp_path):
     """The Exudyn engine's reduced bodies from the command line (default fixed-interface modes)."""
     out = tmp_path / "cb"
