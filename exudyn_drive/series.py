@@ -44,6 +44,10 @@ def run_series(cases: Sequence[tuple[str, DriveModel]], out: Path, engine: str =
                t_end: float = 0.2, progress: Callable[[str], None] | None = print, **options) -> list[RunResult]:
     """Simulate every (label, model); write each into out/<label>/ and the peaks into out/series.csv."""
     cases = list(cases)
+    for k, case in enumerate(cases):
+        if not (isinstance(case, tuple) and len(case) == 2 and isinstance(case[1], DriveModel)):
+            raise DriveInputError(f"series case {k + 1} = {str(case)[:80]}: expected a (label, DriveModel) pair, as "
+                                  "from DriveModel.build or paper_case")
     check_labels([lab for lab, _ in cases])
     out = Path(out)
     runs = []

@@ -390,6 +390,18 @@ def test_series_labels_that_would_share_or_leave_the_folder_are_refused(model, t
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("case", ["v1", ("v1",), ("v1", "model"), ["v1", None]])
+def test_a_series_case_that_is_not_a_label_and_a_model_is_refused_first(model, tmp_path, case):
+    """Guards against: a second case that was not (label, DriveModel) failed with AttributeError or ValueError
+    after the first case had been simulated and written (found by a fuzzing review). Nothing is written."""
+    from exudyn_drive.errors import DriveInputError
+    from exudyn_drive.series import run_series
+
+    with pytest.raises(DriveInputError, match=r"^series case 2 = .*: expected a \(label, DriveModel\) pair"):
+        run_series([("v0", model), case], tmp_path / "s", engine="matrix", t_end=0.001, progress=None)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_comparison_figure_of_two_operating_points_says_which_is_which(model):
     """Guards against: plot(compare=<a run at another speed>) labelled both curves alike and titled the figure
     with the first run's operating point alone; compare='x' was an AttributeError (found by a fuzzing review)."""
