@@ -118,6 +118,21 @@ def test_output_finer_than_the_event_grid_equals_the_search_on_the_output_grid(m
     np.testing.assert_allclose(grid.yd, fine.yd, atol=1e-9 * np.abs(fine.yd).max())
 
 
+@pytest.mark.parametrize("modes", [40, 60])
+def test_a_condensed_model_is_searched_on_the_grid_of_a_default_run(model, modes):
+    """In condensed coordinates the mesh frequency sqrt(k_G c^T M^-1 c) lacks the mesh's local modes (211 rad/s at
+    m = 40): the event grid it alone gave (6.4 ms at 10 kHz output) missed a contact loss of 1.9 ms and 8.7 um
+    (found by a review). The default grid is no coarser than 1e-4 s: the 10 kHz run finds the 23 events of a
+    search on every step of 40 kHz output, to 1e-13 s (measured 6e-15 s)."""
+    s = build_system(model, "backlash", modes)
+    a = propagate_exact(s, 0.2, 1e-4)
+    b = propagate_exact(s, 0.2, 2.5e-5, event_step=2.5e-5)
+    assert a.info["event_grid_step"] == pytest.approx(1e-4) and b.info["event_grid_stride"] == 1
+    assert [(e.before, e.after) for e in a.events] == [(e.before, e.after) for e in b.events]
+    assert len(a.events) > 10
+    assert max(abs(x.time - y.time) for x, y in zip(a.events, b.events)) < 1e-13
+
+
 @pytest.mark.parametrize("t_end", [0.03003, 0.02997])
 def test_a_run_ending_inside_an_event_grid_step(model, t_end):
     """t_end not on the event grid (3 and 5 output steps past its last point): the last output steps are
@@ -272,18 +287,18 @@ def brute_force(s, t_end, h, sub=64):
 
 
 @pytest.mark.parametrize("stiff_mode", [False, True])
-@pytest.mark.parametrize("event_step", [None, 1e-3], ids=["default event grid", "event grid = output grid"])
+@pytest.mark.parametrize("event_step", [None, 8e-3], ids=["event grid = output grid", "event grid 8 output steps"])
 def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mode, event_step):
     """Event times to 1e-13 s and states to 1e-11 of their peaks against `brute_force` (scipy expm and
     brentq, no dyadic levels, no windows, no polynomials), with every kind of regime change, several
-    per output step; the stiff mode puts the base level above 0 (descent by rows, then the leaf) and its
-    default event grid at 8 output steps (the marked ones checked output step by output step)."""
+    per output step; the stiff mode puts the base level above 0 (descent by rows, then the leaf) and lets an
+    event grid of 8 output steps be (the marked ones checked output step by output step)."""
     from exudyn_drive.reference.exact import ExactPropagator
 
     s = three_dof(stiff_mode=stiff_mode)
     P = ExactPropagator(s, 1e-3, event_step)
     assert (P.base > 3) == stiff_mode
-    assert P.fine == (3 if stiff_mode and event_step is None else 0)
+    assert P.fine == (3 if stiff_mode and event_step else 0)
     tr = propagate_exact(s, 0.2, 1e-3, event_step=event_step)
     t, y, yd, events = brute_force(s, 0.2, 1e-3)
     kinds = {(e.before, e.after) for e in events}
@@ -297,8 +312,8 @@ def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mo
 
 @pytest.mark.parametrize("h", [1e-3, 2.5e-4, 1e-4])
 def test_three_dof_event_times_do_not_depend_on_the_output_step(h):
-    """The output grid, the event grid (8 ms at h = 2, 1 and 0.25 ms, 6.4 ms at 0.1 ms), the base level and the
-    windows change with h; the events must not (against a run at 2 ms, an output step none of the cases uses)."""
+    """The event grid (the output grid: all steps here are 1e-4 s or longer), the base level and the windows change
+    with h; the events must not (against a run at 2 ms, an output step none of the cases uses)."""
     s = three_dof(stiff_mode=True)
     ref = propagate_exact(s, 0.2, 2e-3)
     tr = propagate_exact(s, 0.2, h)

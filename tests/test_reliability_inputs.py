@@ -234,7 +234,17 @@ API_RUNS = [
     ({"event_step": "1e-3"}, "event_step = '1e-3': expected a time in s of at least output_step"),
     ({"event_step": float("inf")}, "event_step = inf: expected a time in s"),
     ({"solver": "implicit", "event_step": 1e-3}, "event_step = 0.001: only the exact solver has an event grid"),
+    ({"event_step": True}, "event_step = True: expected a time in s"),
 ]
+
+
+def test_an_event_step_equal_to_the_output_step_up_to_rounding_is_taken(model):
+    """1/30000 written out to 15 digits is 2e-15 below the output step: accepted by the argument check, it was a
+    ValueError from the propagator (found by a review)."""
+    import exudyn_drive as ed
+
+    r = ed.simulate(model, "matrix", t_end=0.001, output_step=1 / 30000, modes=20, event_step=3.33333333333333e-05)
+    assert r.complete and r.info["event_grid_stride"] == 1
 
 
 @pytest.mark.parametrize("kwargs, message", API_RUNS, ids=[repr(k) for k, _ in API_RUNS])

@@ -6,6 +6,8 @@ import subprocess
 import sys
 import time
 
+import dataclasses
+
 import numpy as np
 import pytest
 from reliability_helpers import sigint_default_in_child, wait_for
@@ -97,12 +99,24 @@ def test_a_diverging_run_says_so_and_keeps_what_it_has():
     tr = propagate_exact(s, t_end=1.0, h=1e-3)
     assert not tr.complete and tr.message.startswith("diverged")
     assert 10 < tr.t.size < 1001 and np.all(np.isfinite(tr.y))
-    # at 5 ms output the event grid is 2 output steps (10 ms): stopped on it, at the first point beyond the limit
-    tr = propagate_exact(s, t_end=1.0, h=5e-3)
-    assert tr.info["event_grid_stride"] == 2
-    assert not tr.complete and tr.message.startswith("diverged: mesh deformation")
-    d = np.abs(s.c @ tr.y)
-    assert tr.t.size % 2 == 1 and d[-1] > 1.0 >= d[:-2].max() and np.all(np.isfinite(tr.y))
+
+    # at 5 ms output on an event grid of 2 output steps (10 ms): the run still stops at the first output point
+    # beyond the limit (1 m; damping -1e5: 1.4e207 m after one step), or before the first non-finite one (damping
+    # -1e6: growth by e^2500 per step), as the search on every output step does (found by a review: it stopped at
+    # the next point of the event grid, 0.02 instead of 0.015 s)
+    for b, why in ((-1000.0, "diverged: mesh deformation |delta| = 2.9 m at t = 0.015 s"),
+                   (-1e5, "diverged: mesh deformation |delta| = 1.4e+207 m at t = 0.005 s"),
+                   (-1e6, "diverged: state not finite at t = 0.005 s")):
+        sb = dataclasses.replace(s, B=np.array([[b]]))
+        with np.errstate(over="ignore", invalid="ignore"):  # the step matrices themselves overflow at b = -1e6
+            tr = propagate_exact(sb, t_end=1.0, h=5e-3, event_step=1e-2)
+            ref = propagate_exact(sb, t_end=1.0, h=5e-3, event_step=5e-3)
+        assert (tr.info["event_grid_stride"], ref.info["event_grid_stride"]) == (2, 1)
+        assert not tr.complete and tr.message.startswith(why) and tr.message == ref.message
+        assert tr.t.size == ref.t.size and np.all(np.isfinite(tr.y))
+        np.testing.assert_allclose(tr.y, ref.y, rtol=1e-12)
+    d = np.abs(s.c @ propagate_exact(s, t_end=1.0, h=5e-3, event_step=1e-2).y)
+    assert d[-1] > 1.0 >= d[:-1].max()
 
 
 def _assert_whole_or_nothing(out):

@@ -13,15 +13,16 @@ b is 1 on the back flank: its load -k_G u_G c is the last column of A, so contac
 flank share one matrix and the gap has the other (A_gap = A_contact + u ell^T, the mesh spring
 taken out); their powers expm(A h / 2^l) come from `transition.py`.
 
-Events. Regime changes (delta = c^T y crossing 0 or -u_G) are looked for on the event grid,
-of step h = 2^e h_out (h_out the output step): the longest such step within event_step, by
-default EVENT_GRID_RESOLUTION / omega_mesh (1.05e-4 s at the default data: the 10 kHz output
-grid; e = 3 at 100 kHz output, e = 0 for output at 10 kHz or coarser). On each interval, a
-change of regime at its end or a cubic Hermite interpolant of delta (values and rates at both
-ends) leaving the regime marks it. A marked interval is checked output step by output step in
-the same way, and a marked output step is split into halves h_out / 2^j, and only the marked
-halves further, down to h_out / 2^MAX_LEVEL (1e-10 s at h_out = 1e-4 s). Below the base level
-of the matrices the halves are checked on the Taylor polynomial of delta (`leaf.py`); the event time is the root of the cubic Hermite
+Events. Regime changes (delta = c^T y crossing 0 or -u_G) are looked for on the event grid, of
+step h = 2^e h_out (h_out the output step): the longest such step within event_step, by
+default the finer of DEFAULT_EVENT_STEP = 1e-4 s and EVENT_GRID_RESOLUTION / omega_mesh (1e-4
+s on the default data: the 10 kHz output grid; e = 3 at 100 kHz output, e = 0 for output at 10
+kHz or coarser). On each interval, a change of regime at its end or a cubic Hermite
+interpolant of delta (values and rates at both ends) leaving the regime marks it. A marked
+interval is checked output step by output step in the same way, and a marked output step is
+split into halves h_out / 2^j, and only the marked halves further, down to h_out / 2^MAX_LEVEL
+(1e-10 s at h_out = 1e-4 s). Below the base level of the matrices the halves are checked on
+the Taylor polynomial of delta (`leaf.py`); the event time is the root of the cubic Hermite
 interpolant of delta in the last half (its error is of order (omega tau)^4 tau, far below
 1e-16 s), and the state is carried across the root exactly: the old regime up to it, the new
 one after it, as a correction of the old regime's state at the end of the interval.
@@ -50,9 +51,14 @@ from .trajectory import Trajectory
 from .transition import Flow, base_level, beta_table, column_norm, taylor_terms
 
 MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s (levels below the output step)
-# The event grid's step is at most this over the mesh frequency omega_mesh = sqrt(k_G c^T M^-1 c): 1.63 is the
-# default data's 10 kHz output grid (omega_mesh = 16265 rad/s), whose events finer output grids reproduce to
-# 8e-14 s. A finer output step than that is filled in between the points of the event grid.
+# The event grid's step (by default) is at most DEFAULT_EVENT_STEP, the output step of a default run, on which
+# the propagator was tested and compared, and at most EVENT_GRID_RESOLUTION over the mesh frequency
+# omega_mesh = sqrt(k_G c^T M^-1 c) (1.63 on the default data's 10 kHz grid, omega_mesh = 16265 rad/s, whose
+# events finer output grids reproduce to 8e-14 s): stiffer meshes get finer grids. omega_mesh alone is no
+# measure for a condensed model: in its coordinates c^T M^-1 c lacks the mesh's local modes (omega_mesh = 211
+# rad/s at m = 40, whose grid would then miss contact losses of 2 ms). A finer output step than the event grid's
+# is filled in between its points.
+DEFAULT_EVENT_STEP = 1e-4  # s
 EVENT_GRID_RESOLUTION = 1.7
 WINDOW_SPAN = {"stiff": 1.6e-3, "gap": 4e-4}  # s: the event-free stretch one state product spans
 MAX_WINDOW_LEVEL = 6  # at most 64 output steps per window
@@ -144,14 +150,15 @@ def _modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 class ExactPropagator:
     """Propagates a `PiecewiseLinearSystem` exactly; output every h, event grid 2^e h (`event_grid_level`).
 
-    event_step: the longest step of the event grid [s], at least h (None: EVENT_GRID_RESOLUTION / omega_mesh;
+    event_step: the longest step of the event grid [s], at least h (None: the finer of DEFAULT_EVENT_STEP and
+    EVENT_GRID_RESOLUTION / omega_mesh;
     h itself: every output interval is checked, as a finer search for shallow grazes needs).
     """
 
     def __init__(self, system: PiecewiseLinearSystem, h: float, event_step: float | None = None):
         if not (np.isfinite(h) and h > 0):
             raise ValueError(f"output step h = {h}: expected a positive time step in s")
-        if event_step is not None and not (np.isfinite(event_step) and event_step >= h):
+        if event_step is not None and not (np.isfinite(event_step) and event_step >= h * (1 - 1e-9)):
             raise ValueError(f"event_step = {event_step}: expected a time step in s of at least the output step {h}")
         self.system, self.h_out = system, float(h)
         t_init = _time.perf_counter()
@@ -177,7 +184,8 @@ class ExactPropagator:
         if system.backlash:
             self.A["gap"] = self.A["stiff"] + np.outer(self.u, self.ell)
         norm = max(column_norm(A) for A in self.A.values())
-        limit = event_step if event_step is not None else EVENT_GRID_RESOLUTION / max(float(omega_mesh), 1e-300)
+        limit = (max(event_step, self.h_out) if event_step is not None else
+                 min(DEFAULT_EVENT_STEP, EVENT_GRID_RESOLUTION / max(float(omega_mesh), 1e-300)))
         self.fine = event_grid_level(self.h_out, limit, norm)
         self.h = self.h_out * 2.0**self.fine  # the event grid: 2^fine output steps
         self.base = base_level(norm, self.h)
@@ -292,6 +300,16 @@ class ExactPropagator:
             Z, r = self._block(e, self._jump(F, Z, j, e), r, (k + i + j) * self.h_out, events)
             i += j + 1
         return Z, r
+
+    def _first_beyond(self, r: int, Z: np.ndarray) -> tuple[int, str, float]:
+        """The first of the 2^fine output points after Z (1..2^fine) where delta is not finite ("nonfinite") or
+        beyond the divergence limit ("diverged"), and |delta| there; the last point if rounding put none there."""
+        e = self.fine
+        d = self.flow(r).rows(e, e, self.ell, self.ell_dot)[0::2] @ Z
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(d) | (np.abs(d) > self.divergence_limit)
+        m = int(np.argmax(bad)) + 1 if np.count_nonzero(bad) else d.size
+        return m, "diverged" if np.isfinite(d[m - 1]) else "nonfinite", float(abs(d[m - 1]))
 
     def _jump(self, F: Flow, Z: np.ndarray, m: int, level: int = 0) -> np.ndarray:
         """The state m intervals of level ``level`` on (no event in between), by the binary digits of m."""
@@ -453,13 +471,18 @@ class ExactPropagator:
                     F = self.flow(r)
                     Z, k = (F.matrix(-p) @ Z if M == 2**p else self._jump(F, Z, M)), k + M * g
                     continue
-                if why == "nonfinite":
-                    windows.append((k, (j - 1) * g + 1, r, Z))
-                    message = f"diverged: state not finite at t = {(k + j * g) * h_out:.6g} s"
-                    break
-                if why == "diverged":
-                    windows.append((k, j * g + 1, r, Z))
-                    message = diverged(d, k + j * g)
+                if why in ("nonfinite", "diverged"):
+                    if g > 1:  # the first output point of event-grid step j that is non-finite or beyond the limit
+                        m, why, d = self._first_beyond(r, self._jump(self.flow(r), Z, j - 1))
+                        last = (j - 1) * g + m  # output steps from k to it
+                    else:
+                        last = j
+                    if why == "nonfinite":
+                        windows.append((k, last, r, Z))  # up to the point before it
+                        message = f"diverged: state not finite at t = {(k + last) * h_out:.6g} s"
+                    else:
+                        windows.append((k, last + 1, r, Z))  # up to and including it
+                        message = diverged(d, k + last)
                     break
                 t_ev = _time.perf_counter()
                 if g == 1:
