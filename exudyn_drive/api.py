@@ -91,8 +91,8 @@ def simulate(model: DriveModel, engine: str = "exudyn", mesh: str = "backlash", 
     """Simulate the short circuit of ``model`` on one engine; the same `RunResult` either way.
 
     matrix options: solver ("exact" | "implicit"), modes (condensed model, eq. 36-38), h (implicit step),
-    event_step (the exact solver's longest event-grid step; default min(1e-4 s, 1.7 / omega_mesh),
-    `reference.exact`).
+    event_step (a finer event grid for the exact solver: its longest step; the default, min(1e-4 s,
+    1.7 / omega_mesh), is also the coarsest, `reference.exact`).
     exudyn options: h (time step, default 1e-5 s), mesh_law ("symbolic" | "python"), creep
     ("linear" | "nonlinear"), stator and rings ("linear" | "rigid"), bodies ("full" |
     "craig_bampton") and cb_modes, spectral_radius, track_events, sparse, q0 (`multibody.solve.run_exudyn`).

@@ -241,9 +241,10 @@ def _add_run(sub) -> None:
     add_operating_point(sp)
     add_simulation(sp, engine_default="exudyn", modes_default=None)
     sp.add_argument("--event-step", type=float, default=None, metavar="DT",
-                    help="matrix engine, exact solver: the longest step [s] of the grid mesh events are looked for on "
-                         "(default the finer of 1e-4 s and 1.7 / omega_mesh: 1e-4 s on the default data; 1/rate: "
-                         "every output interval, which also finds contact losses of a few nanometres; docs/model.md)")
+                    help="matrix engine, exact solver: a finer grid for the mesh events, its longest step [s] (the "
+                         "default, the finer of 1e-4 s and 1.7 / omega_mesh, is also the coarsest: 1e-4 s on the "
+                         "default data; 1/rate: every output interval, which also finds contact losses of a few "
+                         "nanometres; docs/model.md)")
     sp.add_argument("--mesh-law", choices=("symbolic", "python"), default=None,
                     help="Exudyn engine: compiled (symbolic, default) or Python user function for the mesh")
     sp.add_argument("--creep", choices=("linear", "nonlinear"), default=None,

@@ -133,6 +133,15 @@ def test_a_condensed_model_is_searched_on_the_grid_of_a_default_run(model, modes
     assert max(abs(x.time - y.time) for x, y in zip(a.events, b.events)) < 1e-13
 
 
+def test_an_event_step_longer_than_the_default_leaves_the_default_grid(model):
+    """event_step only refines: on m = 40 (where 1.7 / omega_mesh is 8 ms) event_step = 10 ms keeps the 1e-4 s grid
+    that finds its 23 events, 100 kHz output keeps 8e-5 s on the full model."""
+    from exudyn_drive.reference.exact import ExactPropagator
+
+    assert ExactPropagator(build_system(model, "backlash", 40), 1e-4, event_step=1e-2).h == pytest.approx(1e-4)
+    assert ExactPropagator(build_system(model, "backlash"), 1e-5, event_step=1e-2).h == pytest.approx(8e-5)
+
+
 @pytest.mark.parametrize("t_end", [0.03003, 0.02997])
 def test_a_run_ending_inside_an_event_grid_step(model, t_end):
     """t_end not on the event grid (3 and 5 output steps past its last point): the last output steps are
@@ -288,18 +297,20 @@ def brute_force(s, t_end, h, sub=64):
 
 @pytest.mark.parametrize("stiff_mode", [False, True])
 @pytest.mark.parametrize("event_step", [None, 8e-3], ids=["event grid = output grid", "event grid 8 output steps"])
-def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mode, event_step):
+def test_three_dof_backlash_run_matches_an_independent_event_propagator(stiff_mode, event_step, monkeypatch):
     """Event times to 1e-13 s and states to 1e-11 of their peaks against `brute_force` (scipy expm and
     brentq, no dyadic levels, no windows, no polynomials), with every kind of regime change, several
     per output step; the stiff mode puts the base level above 0 (descent by rows, then the leaf) and lets an
     event grid of 8 output steps be (the marked ones checked output step by output step)."""
+    from exudyn_drive.reference import exact
     from exudyn_drive.reference.exact import ExactPropagator
 
+    monkeypatch.setattr(exact, "DEFAULT_EVENT_STEP", 1.0)  # the bound of the default grid, for a system in ms
     s = three_dof(stiff_mode=stiff_mode)
-    P = ExactPropagator(s, 1e-3, event_step)
+    P = ExactPropagator(s, 1e-3, event_step or 1e-3)
     assert (P.base > 3) == stiff_mode
     assert P.fine == (3 if stiff_mode and event_step else 0)
-    tr = propagate_exact(s, 0.2, 1e-3, event_step=event_step)
+    tr = propagate_exact(s, 0.2, 1e-3, event_step=event_step or 1e-3)
     t, y, yd, events = brute_force(s, 0.2, 1e-3)
     kinds = {(e.before, e.after) for e in events}
     assert {(0, 1), (1, 2), (2, 1), (1, 0)} <= kinds and len(events) >= 20

@@ -90,7 +90,7 @@ def test_falling_branch_is_warned_about_not_refused(capsys):
     assert "falling branch" in capsys.readouterr().err
 
 
-def test_a_diverging_run_says_so_and_keeps_what_it_has():
+def test_a_diverging_run_says_so_and_keeps_what_it_has(monkeypatch):
     # one DOF with strong negative damping: x grows like exp(500 t)
     tq = ShortCircuitTorque(M_steady=0.0, M0=0.0, Omega=1.0, decay=0.0, phase=0.0)
     s = PiecewiseLinearSystem(M=np.eye(1), B=np.array([[-1000.0]]), K=np.array([[1e4]]), c=np.ones(1), k_G=1e4,
@@ -100,22 +100,25 @@ def test_a_diverging_run_says_so_and_keeps_what_it_has():
     assert not tr.complete and tr.message.startswith("diverged")
     assert 10 < tr.t.size < 1001 and np.all(np.isfinite(tr.y))
 
-    # at 5 ms output on an event grid of 2 output steps (10 ms): the run still stops at the first output point
+    # at 5 ms output on an event grid of 2 output steps (10 ms, the default grid's bound raised to it): it stops at the first output point
     # beyond the limit (1 m; damping -1e5: 1.4e207 m after one step), or before the first non-finite one (damping
     # -1e6: growth by e^2500 per step), as the search on every output step does (found by a review: it stopped at
     # the next point of the event grid, 0.02 instead of 0.015 s)
+    from exudyn_drive.reference import exact
+
+    monkeypatch.setattr(exact, "DEFAULT_EVENT_STEP", 1e-2)  # the bound of the default grid, not met by this DOF
     for b, why in ((-1000.0, "diverged: mesh deformation |delta| = 2.9 m at t = 0.015 s"),
                    (-1e5, "diverged: mesh deformation |delta| = 1.4e+207 m at t = 0.005 s"),
                    (-1e6, "diverged: state not finite at t = 0.005 s")):
         sb = dataclasses.replace(s, B=np.array([[b]]))
         with np.errstate(over="ignore", invalid="ignore"):  # the step matrices themselves overflow at b = -1e6
-            tr = propagate_exact(sb, t_end=1.0, h=5e-3, event_step=1e-2)
+            tr = propagate_exact(sb, t_end=1.0, h=5e-3)
             ref = propagate_exact(sb, t_end=1.0, h=5e-3, event_step=5e-3)
         assert (tr.info["event_grid_stride"], ref.info["event_grid_stride"]) == (2, 1)
         assert not tr.complete and tr.message.startswith(why) and tr.message == ref.message
         assert tr.t.size == ref.t.size and np.all(np.isfinite(tr.y))
         np.testing.assert_allclose(tr.y, ref.y, rtol=1e-12)
-    d = np.abs(s.c @ propagate_exact(s, t_end=1.0, h=5e-3, event_step=1e-2).y)
+    d = np.abs(s.c @ propagate_exact(s, t_end=1.0, h=5e-3).y)
     assert d[-1] > 1.0 >= d[:-1].max()
 
 

@@ -14,10 +14,10 @@ flank share one matrix and the gap has the other (A_gap = A_contact + u ell^T, t
 taken out); their powers expm(A h / 2^l) come from `transition.py`.
 
 Events. Regime changes (delta = c^T y crossing 0 or -u_G) are looked for on the event grid, of
-step h = 2^e h_out (h_out the output step): the longest such step within event_step, by
-default the finer of DEFAULT_EVENT_STEP = 1e-4 s and EVENT_GRID_RESOLUTION / omega_mesh (1e-4
-s on the default data: the 10 kHz output grid; e = 3 at 100 kHz output, e = 0 for output at 10
-kHz or coarser). On each interval, a change of regime at its end or a cubic Hermite
+step h = 2^e h_out (h_out the output step): the longest such step within the finer of
+DEFAULT_EVENT_STEP = 1e-4 s and EVENT_GRID_RESOLUTION / omega_mesh (1e-4 s on the default data:
+the 10 kHz output grid; e = 3 at 100 kHz output, e = 0 for output at 10 kHz or coarser), or
+within a shorter event_step. On each interval, a change of regime at its end or a cubic Hermite
 interpolant of delta (values and rates at both ends) leaving the regime marks it. A marked
 interval is checked output step by output step in the same way, and a marked output step is
 split into halves h_out / 2^j, and only the marked halves further, down to h_out / 2^MAX_LEVEL
@@ -150,8 +150,8 @@ def _modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 class ExactPropagator:
     """Propagates a `PiecewiseLinearSystem` exactly; output every h, event grid 2^e h (`event_grid_level`).
 
-    event_step: the longest step of the event grid [s], at least h (None: the finer of DEFAULT_EVENT_STEP and
-    EVENT_GRID_RESOLUTION / omega_mesh;
+    event_step: the longest step of the event grid [s], at least h, at most the default: the finer of
+    DEFAULT_EVENT_STEP and EVENT_GRID_RESOLUTION / omega_mesh (a longer event_step leaves the default;
     h itself: every output interval is checked, as a finer search for shallow grazes needs).
     """
 
@@ -184,8 +184,9 @@ class ExactPropagator:
         if system.backlash:
             self.A["gap"] = self.A["stiff"] + np.outer(self.u, self.ell)
         norm = max(column_norm(A) for A in self.A.values())
-        limit = (max(event_step, self.h_out) if event_step is not None else
-                 min(DEFAULT_EVENT_STEP, EVENT_GRID_RESOLUTION / max(float(omega_mesh), 1e-300)))
+        limit = min(DEFAULT_EVENT_STEP, EVENT_GRID_RESOLUTION / max(float(omega_mesh), 1e-300))
+        if event_step is not None:  # a finer grid than the default; a coarser one would miss contact losses
+            limit = min(max(event_step, self.h_out), limit)
         self.fine = event_grid_level(self.h_out, limit, norm)
         self.h = self.h_out * 2.0**self.fine  # the event grid: 2^fine output steps
         self.base = base_level(norm, self.h)

@@ -198,9 +198,10 @@ def run_matrix(model: DriveModel, mesh: str = "backlash", solver: str = "exact",
 
     solver: "exact" (event-driven exact propagator; ``h`` is not used) or "implicit" (Newmark with the
     time step ``h`` [s], output every round(output_step / h) steps); modes: master modes of the
-    condensed model (eq. 36-38), None for the full 187 DOF; event_step: the exact solver's longest step of
-    the event grid [s] (`reference.exact.ExactPropagator`; None: the finer of 1e-4 s and 1.7 / omega_mesh, the output
-    step when that is longer; the output step itself: regime changes looked for at every output interval).
+    condensed model (eq. 36-38), None for the full 187 DOF; event_step: a finer event grid for the exact
+    solver, its longest step [s] (`reference.exact.ExactPropagator`; None: the finer of 1e-4 s and 1.7 / omega_mesh,
+    or the output step when that is longer, which is also the coarsest grid; the output step itself: regime
+    changes looked for at every output interval).
     """
     run = solve_matrix(model, mesh, solver, modes, t_end, output_step, h, event_step)
     return run.result() if isinstance(run, SystemRun) else run
