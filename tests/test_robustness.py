@@ -122,6 +122,30 @@ def test_a_diverging_run_says_so_and_keeps_what_it_has(monkeypatch):
     assert d[-1] > 1.0 >= d[:-1].max()
 
 
+@pytest.mark.parametrize("damping, u_G, h", [(-20.0, 1e-3, 1e-3), (-40.0, 1e-3, 5e-4), (-80.0, 3e-3, 1e-3)])
+def test_a_diverging_backlash_chain_stops_where_the_search_on_every_output_step_stops(monkeypatch, damping, u_G, h):
+    """A mass on the mesh spring (200 rad/s, negative damping: the oscillation grows through contact and gap) with a
+    stiff second mass (1e5 rad/s), searched every 8 or 16 output steps: it stops at the same output point, with
+    the same message, regime changes and states, as the search on every output step. Guards against: it stopped
+    up to 14 output steps and two regime changes later (found by a review: between the event grid's points, and
+    inside its marked steps, the limit was not checked)."""
+    from exudyn_drive.reference import exact
+
+    monkeypatch.setattr(exact, "DEFAULT_EVENT_STEP", 1.0)  # the bound of the default grid, for a system in ms
+    M, K = np.diag([1.0, 0.01]), np.array([[4e4 + 1e8, -1e8], [-1e8, 1e8]])
+    s = PiecewiseLinearSystem(M=M, B=np.diag([damping, 0.0]), K=K, c=np.array([1.0, 0.0]), k_G=4e4, b_G=0.0, u_G=u_G,
+                              f_const=np.zeros(2), load_shape=np.zeros(2),
+                              torque=ShortCircuitTorque(M_steady=0.0, M0=0.0, Omega=1.0, decay=0.0, phase=0.0),
+                              backlash=True, y0=np.array([2e-3, 2e-3]))
+    tr, ref = propagate_exact(s, 20.0, h), propagate_exact(s, 20.0, h, event_step=h)
+    assert tr.info["event_grid_stride"] == round(8e-3 / h) and ref.info["event_grid_stride"] == 1
+    assert not tr.complete and tr.message.startswith("diverged: mesh deformation") and tr.message == ref.message
+    assert tr.t.size == ref.t.size and len(tr.events) == len(ref.events) > 10
+    assert [(e.before, e.after) for e in tr.events] == [(e.before, e.after) for e in ref.events]
+    assert max(abs(a.time - b.time) for a, b in zip(tr.events, ref.events)) < 1e-10
+    np.testing.assert_allclose(tr.y, ref.y, atol=1e-9 * np.abs(ref.y).max())
+
+
 def _assert_whole_or_nothing(out):
     """The folder holds a complete result (its manifest verifies, every file parses whole) or no result file."""
     from exudyn_drive.files import verify_output

@@ -283,9 +283,11 @@ class ExactPropagator:
                 return Z, r
 
     def _fine_steps(self, Z: np.ndarray, r: int, k: int, count: int, events: list, windows: list
-                    ) -> tuple[np.ndarray, int]:
+                    ) -> tuple[np.ndarray, int, str]:
         """``count`` (at most 2^fine) output steps from output point k (state Z, regime r), each checked as the
-        event grid's steps are; the marked ones refined by `_block`. Appends the windows of their points."""
+        event grid's steps are; the marked ones refined by `_block`. Appends the windows of their points. Stops,
+        with the message (else ""), at the first point beyond the divergence limit or not finite, as the main
+        loop does on the event grid: before a marked step, or at its end."""
         e, i = self.fine, 0
         while i < count:
             F = self.flow(r)
@@ -293,14 +295,35 @@ class ExactPropagator:
             d = np.concatenate([[self.ell @ Z], D[0::2]])
             v = np.concatenate([[self.ell_dot @ Z], D[1::2]]) * self.h_out
             hit = np.flatnonzero(marked(r, d, v, self.system.u_G)) if self.system.backlash else _NO_HIT
+            j = int(hit[0]) if hit.size else count - i  # the first marked step, or none
+            with np.errstate(invalid="ignore"):
+                beyond = np.flatnonzero(~np.isfinite(d[1:j + 1]) | (np.abs(d[1:j + 1]) > self.divergence_limit))
+            if beyond.size:  # a point up to the start of the marked step
+                p = int(beyond[0]) + 1
+                if np.isfinite(d[p]):
+                    windows.append((k + i, p + 1, r, Z))
+                    return Z, r, self._diverged(float(abs(d[p])), k + i + p)
+                windows.append((k + i, p, r, Z))
+                return Z, r, f"diverged: state not finite at t = {(k + i + p) * self.h_out:.6g} s"
             if not hit.size:
                 windows.append((k + i, count - i, r, Z))
-                return self._jump(F, Z, count - i, e), r
-            j = int(hit[0])
+                return self._jump(F, Z, count - i, e), r, ""
             windows.append((k + i, j + 1, r, Z))  # up to the start of the marked output step
             Z, r = self._block(e, self._jump(F, Z, j, e), r, (k + i + j) * self.h_out, events)
             i += j + 1
-        return Z, r
+            if i < count:  # (the state at the last point is checked by the main loop)
+                if not np.all(np.isfinite(Z)):
+                    return Z, r, f"diverged: state not finite at t = {(k + i) * self.h_out:.6g} s"
+                dz = abs(float(self.ell @ Z))
+                if dz > self.divergence_limit:
+                    windows.append((k + i, 1, r, Z))
+                    return Z, r, self._diverged(dz, k + i)
+        return Z, r, ""
+
+    def _diverged(self, d: float, k: int) -> str:
+        """The stop message for |delta| = d beyond the limit at output point k."""
+        return (f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * self.h_out:.6g} s exceeds "
+                f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))")
 
     def _first_beyond(self, r: int, Z: np.ndarray) -> tuple[int, str, float]:
         """The first of the 2^fine output points after Z (1..2^fine) where delta is not finite ("nonfinite") or
@@ -442,10 +465,7 @@ class ExactPropagator:
         Z = self.initial_state(y0, yd0)
         r = s.regime_of(float(self.ell @ Z))
         self.divergence_limit = 1e3 * max(s.u_G, abs(float(self.ell @ Z)), 1e-9)
-        limit_text = f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))"
-
-        def diverged(d: float, k: int) -> str:
-            return f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * h_out:.6g} s exceeds {limit_text}"
+        diverged = self._diverged
 
         windows: list[tuple[int, int, int, np.ndarray]] = []  # (first output index, count, regime, state)
         events: list[MeshEvent] = []
@@ -457,9 +477,11 @@ class ExactPropagator:
                 break
             if left < g:  # the last output steps, less than an event-grid step
                 t_ev = _time.perf_counter()
-                Z, r = self._fine_steps(Z, r, k, left, events, windows)
+                Z, r, message = self._fine_steps(Z, r, k, left, events, windows)
                 k = n_steps
                 self.timing["events"] += _time.perf_counter() - t_ev
+                if message:
+                    break
             else:
                 p = self.window_level[r]
                 M = min(2**p, left // g)
@@ -494,9 +516,11 @@ class ExactPropagator:
                     if j > 1:
                         windows.append((k, (j - 1) * g, r, Z))
                     Z = self._jump(self.flow(r), Z, j - 1)
-                    Z, r = self._fine_steps(Z, r, k + (j - 1) * g, g, events, windows)
+                    Z, r, message = self._fine_steps(Z, r, k + (j - 1) * g, g, events, windows)
                 k += j * g
                 self.timing["events"] += _time.perf_counter() - t_ev
+                if message:
+                    break
             if not np.all(np.isfinite(Z)):
                 message = f"diverged: state not finite at t = {k * h_out:.6g} s"
                 break
@@ -517,6 +541,14 @@ class ExactPropagator:
             out = out[:nt]
             if not message.startswith("diverged: state"):
                 message = f"diverged: state not finite at t = {nt * h_out:.6g} s"
+        if g > 1:  # the output points between the event grid's: the first beyond the limit stops the run there
+            with np.errstate(invalid="ignore"):
+                beyond = np.flatnonzero(np.abs(out[:, :self.n] @ s.c) > self.divergence_limit)
+            if beyond.size and beyond[0] < nt - 1:
+                nt = int(beyond[0]) + 1
+                out = out[:nt]
+                message = self._diverged(float(abs(out[-1, :self.n] @ s.c)), nt - 1)
+                events = [ev for ev in events if ev.time <= (nt - 1) * h_out]
         t_out = _time.perf_counter()
         self.timing["fill"] = t_out - t_fill
         n = self.n
