@@ -146,6 +146,45 @@ def test_a_diverging_backlash_chain_stops_where_the_search_on_every_output_step_
     np.testing.assert_allclose(tr.y, ref.y, atol=1e-9 * np.abs(ref.y).max())
 
 
+def _overflowing_pair(damping, u_G, y0, zeta, backlash=True):
+    """A mesh mass (200 rad/s) and a stiff mass (1e5 rad/s, damping ratio -zeta) that delta does not see: the
+    stiff state overflows while |delta| stays small."""
+    return PiecewiseLinearSystem(M=np.diag([1.0, 0.01]), B=np.diag([damping, -2 * zeta * 0.01 * 1e5]),
+                                 K=np.diag([4e4, 1e8]), c=np.array([1.0, 0.0]), k_G=4e4, b_G=0.0, u_G=u_G,
+                                 f_const=np.zeros(2), load_shape=np.zeros(2), backlash=backlash, y0=np.array([y0, 1e-3]),
+                                 torque=ShortCircuitTorque(M_steady=0.0, M0=0.0, Omega=1.0, decay=0.0, phase=0.0))
+
+
+@pytest.mark.parametrize("case", ["linear", "limit at the last finite sample", "backlash A", "backlash B"])
+def test_a_state_that_overflows_where_delta_does_not_look_stops_alike_on_both_grids(monkeypatch, case):
+    """Guards against (found by a review): the not-finite message named a window's end instead of the first
+    non-finite output point; a |delta| beyond the limit at the last finite point was reported as 'not finite'; and
+    a marked step was refined from an infinite state (9 to 14 s in the leaf solver, a spurious regime change
+    after the last sample). Each case on a coarse grid (monkeypatched bound) and on every output step."""
+    from exudyn_drive.reference import exact
+
+    monkeypatch.setattr(exact, "DEFAULT_EVENT_STEP", 1.0)
+    if case in ("linear", "limit at the last finite sample"):
+        u_G = 1.0 if case == "linear" else 6.9278147e-09  # the limit 1000 u_G between the last two |delta| peaks
+        s, h, t_end, yd0 = _overflowing_pair(-25.0, u_G, -8.2e-10, 0.01, backlash=False), 1e-4, 1.5, 1.14e-7
+        want = ("diverged: state not finite at t = 0.7054 s" if case == "linear" else
+                "diverged: mesh deformation |delta| = 6.93e-06 m at t = 0.7053 s")
+    elif case == "backlash A":
+        s, h, t_end, yd0 = _overflowing_pair(-19.46, 6.6e-05, 2.8233525787957426e-3, 0.097), 5e-5, 0.327, 1.34
+        want = "diverged: state not finite at t = 0.07275 s"
+    else:
+        s, h, t_end, yd0 = _overflowing_pair(-37.32, 1.1e-05, -1.1540657818450827e-4, 0.045), 2e-4, 0.741, -0.355
+        want = "diverged: state not finite at t = 0.157 s"
+    with np.errstate(over="ignore", invalid="ignore"):
+        runs = [propagate_exact(s, t_end, h, yd0=np.array([yd0, 0.0]), event_step=es) for es in (None, h)]
+    assert runs[0].info["event_grid_stride"] > 1 and runs[1].info["event_grid_stride"] == 1
+    for tr in runs:
+        assert not tr.complete and tr.message.startswith(want)
+        assert np.all(np.isfinite(tr.y)) and all(e.time <= tr.t[-1] for e in tr.events)
+    assert runs[0].t.size == runs[1].t.size
+    assert [(e.before, e.after) for e in runs[0].events] == [(e.before, e.after) for e in runs[1].events]
+
+
 def _assert_whole_or_nothing(out):
     """The folder holds a complete result (its manifest verifies, every file parses whole) or no result file."""
     from exudyn_drive.files import verify_output

@@ -309,7 +309,10 @@ class ExactPropagator:
                 windows.append((k + i, count - i, r, Z))
                 return self._jump(F, Z, count - i, e), r, ""
             windows.append((k + i, j + 1, r, Z))  # up to the start of the marked output step
-            Z, r = self._block(e, self._jump(F, Z, j, e), r, (k + i + j) * self.h_out, events)
+            Z = self._jump(F, Z, j, e)
+            if not np.all(np.isfinite(Z)):  # overflow where delta does not look: no event search on it
+                return Z, r, f"diverged: state not finite at t = {(k + i + j) * self.h_out:.6g} s"
+            Z, r = self._block(e, Z, r, (k + i + j) * self.h_out, events)
             i += j + 1
             if i < count:  # (the state at the last point is checked by the main loop)
                 if not np.all(np.isfinite(Z)):
@@ -510,14 +513,17 @@ class ExactPropagator:
                 t_ev = _time.perf_counter()
                 if g == 1:
                     windows.append((k, j, r, Z))  # the grid points up to the marked interval
-                    Z = self._jump(self.flow(r), Z, j - 1)
-                    Z, r = self._event_step(Z, r, (k + j - 1) * h_out, events)
+                elif j > 1:
+                    windows.append((k, (j - 1) * g, r, Z))
+                Z, k = self._jump(self.flow(r), Z, j - 1), k + (j - 1) * g
+                if not np.all(np.isfinite(Z)):  # overflow where delta does not look: no event search on it
+                    message = f"diverged: state not finite at t = {k * h_out:.6g} s"
+                    break
+                if g == 1:
+                    Z, r = self._event_step(Z, r, k * h_out, events)
                 else:  # the marked event-grid step output step by output step
-                    if j > 1:
-                        windows.append((k, (j - 1) * g, r, Z))
-                    Z = self._jump(self.flow(r), Z, j - 1)
-                    Z, r, message = self._fine_steps(Z, r, k + (j - 1) * g, g, events, windows)
-                k += j * g
+                    Z, r, message = self._fine_steps(Z, r, k, g, events, windows)
+                k += g
                 self.timing["events"] += _time.perf_counter() - t_ev
                 if message:
                     break
@@ -536,19 +542,19 @@ class ExactPropagator:
         # a row with a NaN or an infinity has a non-finite sum (so has one beyond 1e307: diverged in any case);
         # one matrix-vector product instead of a test per element
         bad = np.flatnonzero(~np.isfinite(out @ np.ones(self.N)))
-        if bad.size:
+        if bad.size:  # the first output point not finite (the stepping saw it at a window's end at the earliest)
             nt = int(bad[0])
             out = out[:nt]
-            if not message.startswith("diverged: state"):
-                message = f"diverged: state not finite at t = {nt * h_out:.6g} s"
+            message = f"diverged: state not finite at t = {nt * h_out:.6g} s"
         if g > 1:  # the output points between the event grid's: the first beyond the limit stops the run there
             with np.errstate(invalid="ignore"):
                 beyond = np.flatnonzero(np.abs(out[:, :self.n] @ s.c) > self.divergence_limit)
-            if beyond.size and beyond[0] < nt - 1:
+            if beyond.size and (beyond[0] < nt - 1 or not message.startswith("diverged: mesh deformation")):
                 nt = int(beyond[0]) + 1
                 out = out[:nt]
                 message = self._diverged(float(abs(out[-1, :self.n] @ s.c)), nt - 1)
-                events = [ev for ev in events if ev.time <= (nt - 1) * h_out]
+        if message:  # (a stopped run's stepping may have gone past its last output point)
+            events = [ev for ev in events if ev.time <= (nt - 1) * h_out]
         t_out = _time.perf_counter()
         self.timing["fill"] = t_out - t_fill
         n = self.n
