@@ -440,6 +440,24 @@ class ExactPropagator:
             self._chain(out, points, after, 1, self._physical_step(key, self.fine).T)
         return out
 
+    def _stop_in_output(self, out: np.ndarray, message: str) -> tuple[np.ndarray, str]:
+        """The output up to its first non-finite point (the stepping sees one at a window's end at the earliest),
+        and on an event grid coarser than the output up to its first point beyond the divergence limit (the
+        stepping checks the grid's points); the stop message for that point, else ``message``."""
+        # a row with a NaN or an infinity has a non-finite sum (so has one beyond 1e307: diverged in any case);
+        # one matrix-vector product instead of a test per element
+        bad = np.flatnonzero(~np.isfinite(out @ np.ones(self.N)))
+        if bad.size:
+            out = out[:int(bad[0])]
+            message = f"diverged: state not finite at t = {out.shape[0] * self.h_out:.6g} s"
+        if self.fine:
+            with np.errstate(invalid="ignore"):
+                beyond = np.flatnonzero(np.abs(out[:, :self.n] @ self.system.c) > self.divergence_limit)
+            if beyond.size and (beyond[0] < out.shape[0] - 1 or not message.startswith("diverged: mesh deformation")):
+                out = out[:int(beyond[0]) + 1]
+                message = self._diverged(float(abs(out[-1, :self.n] @ self.system.c)), out.shape[0] - 1)
+        return out, message
+
     # ---- public ----
     def initial_state(self, y0: np.ndarray, yd0: np.ndarray) -> np.ndarray:
         s = self.system
@@ -537,22 +555,9 @@ class ExactPropagator:
                 break
         t_fill = _time.perf_counter()
         self.timing["stretches"] = t_fill - t_run - self.timing["events"]
-        nt = max(k0 + count for k0, count, _, _ in windows)
-        out = self._fill(windows, nt)
-        # a row with a NaN or an infinity has a non-finite sum (so has one beyond 1e307: diverged in any case);
-        # one matrix-vector product instead of a test per element
-        bad = np.flatnonzero(~np.isfinite(out @ np.ones(self.N)))
-        if bad.size:  # the first output point not finite (the stepping saw it at a window's end at the earliest)
-            nt = int(bad[0])
-            out = out[:nt]
-            message = f"diverged: state not finite at t = {nt * h_out:.6g} s"
-        if g > 1:  # the output points between the event grid's: the first beyond the limit stops the run there
-            with np.errstate(invalid="ignore"):
-                beyond = np.flatnonzero(np.abs(out[:, :self.n] @ s.c) > self.divergence_limit)
-            if beyond.size and (beyond[0] < nt - 1 or not message.startswith("diverged: mesh deformation")):
-                nt = int(beyond[0]) + 1
-                out = out[:nt]
-                message = self._diverged(float(abs(out[-1, :self.n] @ s.c)), nt - 1)
+        out = self._fill(windows, max(k0 + count for k0, count, _, _ in windows))
+        out, message = self._stop_in_output(out, message)
+        nt = out.shape[0]
         if message:  # (a stopped run's stepping may have gone past its last output point)
             events = [ev for ev in events if ev.time <= (nt - 1) * h_out]
         t_out = _time.perf_counter()
