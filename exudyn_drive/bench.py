@@ -40,7 +40,8 @@ RK45_CAP_S = 60.0  # s of wall time; RK45 on this stiff system would take minute
 REFERENCE = {  # case -> the exact-propagator case it is compared with
     "assembly": "exact_full_10khz", "damped_eigen": "exact_full_10khz",
     "exact_full_10khz": "exact_full_10khz", "exact_full_10khz_blas_default": "exact_full_10khz",
-    "exact_full_100khz": "exact_full_100khz", "exact_full_linear_10khz": "exact_full_10khz",
+    "exact_full_100khz": "exact_full_100khz", "exact_full_100khz_every_step": "exact_full_100khz",
+    "exact_full_linear_10khz": "exact_full_10khz",
     "exact_m80": "exact_m80", "exact_m120": "exact_m120",
     "implicit_full": "exact_full_100khz", "exudyn_full": "exact_full_100khz",
     "exudyn_full_accurate": "exact_full_100khz",
@@ -51,7 +52,8 @@ REFERENCE = {  # case -> the exact-propagator case it is compared with
     **{f"scipy_{m}_1e-{round(-np.log10(r))}": "exact_full_10khz" for m, r in SCIPY_RUNS},
 }
 ERROR_AGAINST = {  # case -> the exact solution its error is measured against (same mesh model)
-    "exact_full_100khz": "exact_full_10khz", "exact_m80": "exact_full_10khz", "exact_m120": "exact_full_10khz",
+    "exact_full_100khz": "exact_full_10khz", "exact_full_100khz_every_step": "exact_full_10khz",
+    "exact_m80": "exact_full_10khz", "exact_m120": "exact_full_10khz",
     "implicit_full": "exact_full_10khz", "exudyn_full": "exact_full_10khz", "exudyn_full_accurate": "exact_full_10khz",
     "exudyn_full_python_mesh": "exact_full_10khz", "exudyn_full_dense": "exact_full_10khz",
     "exudyn_full_linear": "exact_full_linear_10khz", "exudyn_m80": "exact_full_10khz",
@@ -116,6 +118,9 @@ def cases(model: DriveModel, t_end: float) -> dict[str, Callable[[], object]]:
         "damped_eigen": lambda: damped_modes(model),
         "exact_full_10khz": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-4),
         "exact_full_100khz": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-5),
+        # the events looked for on every output step (before the event grid: the only way)
+        "exact_full_100khz_every_step": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-5,
+                                                         event_step=1e-5),
         "exact_full_linear_10khz": lambda: simulate(model, "matrix", "linear", t_end=t_end, output_step=1e-4),
         "exact_m80": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-4, modes=80),
         "exact_m120": lambda: simulate(model, "matrix", t_end=t_end, output_step=1e-4, modes=120),
