@@ -270,9 +270,7 @@ class ExactPropagator:
         i = 0
         while True:
             F = self.flow(r)
-            D = F.rows(lev, q, self.ell, self.ell_dot)[:2 * (n - i)] @ Z
-            d = np.concatenate([[self.ell @ Z], D[0::2]])
-            v = np.concatenate([[self.ell_dot @ Z], D[1::2]]) * length
+            d, v = self._ends(F, lev, q, Z, n - i, length)
             hit = np.flatnonzero(marked(r, d, v, self.system.u_G))
             if not hit.size:
                 return self._jump(F, Z, n - i, lev), r
@@ -291,52 +289,62 @@ class ExactPropagator:
         e, i = self.fine, 0
         while i < count:
             F = self.flow(r)
-            D = F.rows(e, e, self.ell, self.ell_dot)[:2 * (count - i)] @ Z
-            d = np.concatenate([[self.ell @ Z], D[0::2]])
-            v = np.concatenate([[self.ell_dot @ Z], D[1::2]]) * self.h_out
+            d, v = self._ends(F, e, e, Z, count - i, self.h_out)
             hit = np.flatnonzero(marked(r, d, v, self.system.u_G)) if self.system.backlash else _NO_HIT
             j = int(hit[0]) if hit.size else count - i  # the first marked step, or none
             with np.errstate(invalid="ignore"):
                 beyond = np.flatnonzero(~np.isfinite(d[1:j + 1]) | (np.abs(d[1:j + 1]) > self.divergence_limit))
             if beyond.size:  # a point up to the start of the marked step
                 p = int(beyond[0]) + 1
-                if np.isfinite(d[p]):
-                    windows.append((k + i, p + 1, r, Z))
-                    return Z, r, self._diverged(float(abs(d[p])), k + i + p)
-                windows.append((k + i, p, r, Z))
-                return Z, r, f"diverged: state not finite at t = {(k + i + p) * self.h_out:.6g} s"
+                return Z, r, self._stop(windows, k + i, p, float(abs(d[p])), r, Z)
             if not hit.size:
                 windows.append((k + i, count - i, r, Z))
                 return self._jump(F, Z, count - i, e), r, ""
             windows.append((k + i, j + 1, r, Z))  # up to the start of the marked output step
             Z = self._jump(F, Z, j, e)
             if not np.all(np.isfinite(Z)):  # overflow where delta does not look: no event search on it
-                return Z, r, f"diverged: state not finite at t = {(k + i + j) * self.h_out:.6g} s"
+                return Z, r, self._not_finite(k + i + j)
             Z, r = self._block(e, Z, r, (k + i + j) * self.h_out, events)
             i += j + 1
             if i < count:  # (the state at the last point is checked by the main loop)
                 if not np.all(np.isfinite(Z)):
-                    return Z, r, f"diverged: state not finite at t = {(k + i) * self.h_out:.6g} s"
+                    return Z, r, self._not_finite(k + i)
                 dz = abs(float(self.ell @ Z))
                 if dz > self.divergence_limit:
-                    windows.append((k + i, 1, r, Z))
-                    return Z, r, self._diverged(dz, k + i)
+                    return Z, r, self._stop(windows, k + i, 0, dz, r, Z)
         return Z, r, ""
+
+    def _stop(self, windows: list, k: int, steps: int, d: float, r: int, Z: np.ndarray) -> str:
+        """Stop ``steps`` output steps after point k (state Z, regime r), where |delta| = d is beyond the limit
+        (that point kept) or not finite (kept up to the one before): the window of the points, and the message."""
+        finite = bool(np.isfinite(d))
+        windows.append((k, steps + finite, r, Z))
+        return self._diverged(d, k + steps) if finite else self._not_finite(k + steps)
+
+    def _not_finite(self, k: int) -> str:
+        """The stop message for a state not finite at output point k."""
+        return f"diverged: state not finite at t = {k * self.h_out:.6g} s"
 
     def _diverged(self, d: float, k: int) -> str:
         """The stop message for |delta| = d beyond the limit at output point k."""
         return (f"diverged: mesh deformation |delta| = {d:.3g} m at t = {k * self.h_out:.6g} s exceeds "
                 f"{self.divergence_limit:.3g} m (1000 x max(u_G, |delta_0|))")
 
-    def _first_beyond(self, r: int, Z: np.ndarray) -> tuple[int, str, float]:
-        """The first of the 2^fine output points after Z (1..2^fine) where delta is not finite ("nonfinite") or
-        beyond the divergence limit ("diverged"), and |delta| there; the last point if rounding put none there."""
-        e = self.fine
-        d = self.flow(r).rows(e, e, self.ell, self.ell_dot)[0::2] @ Z
+    def _first_beyond(self, r: int, Z: np.ndarray) -> tuple[int, float]:
+        """The first of the 2^fine output points after Z (1..2^fine) where delta is not finite or beyond the
+        divergence limit, and |delta| there; the last point if rounding put none there."""
+        d = self._ends(self.flow(r), self.fine, self.fine, Z, 2**self.fine, self.h_out)[0][1:]
         with np.errstate(invalid="ignore"):
             bad = ~np.isfinite(d) | (np.abs(d) > self.divergence_limit)
         m = int(np.argmax(bad)) + 1 if np.count_nonzero(bad) else d.size
-        return m, "diverged" if np.isfinite(d[m - 1]) else "nonfinite", float(abs(d[m - 1]))
+        return m, float(abs(d[m - 1]))
+
+    def _ends(self, F: Flow, level: int, q: int, Z: np.ndarray, m: int, length: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """delta and its rate times ``length`` at Z and at the m (at most 2^q) points of level ``level`` after it:
+        the flow's rows times Z (no states in between)."""
+        D = F.rows(level, q, self.ell, self.ell_dot)[:2 * m] @ Z
+        return np.concatenate([[self.ell @ Z], D[0::2]]), np.concatenate([[self.ell_dot @ Z], D[1::2]]) * length
 
     def _jump(self, F: Flow, Z: np.ndarray, m: int, level: int = 0) -> np.ndarray:
         """The state m intervals of level ``level`` on (no event in between), by the binary digits of m."""
@@ -449,7 +457,7 @@ class ExactPropagator:
         bad = np.flatnonzero(~np.isfinite(out @ np.ones(self.N)))
         if bad.size:
             out = out[:int(bad[0])]
-            message = f"diverged: state not finite at t = {out.shape[0] * self.h_out:.6g} s"
+            message = self._not_finite(out.shape[0])
         if self.fine:
             with np.errstate(invalid="ignore"):
                 beyond = np.flatnonzero(np.abs(out[:, :self.n] @ self.system.c) > self.divergence_limit)
@@ -486,7 +494,6 @@ class ExactPropagator:
         Z = self.initial_state(y0, yd0)
         r = s.regime_of(float(self.ell @ Z))
         self.divergence_limit = 1e3 * max(s.u_G, abs(float(self.ell @ Z)), 1e-9)
-        diverged = self._diverged
 
         windows: list[tuple[int, int, int, np.ndarray]] = []  # (first output index, count, regime, state)
         events: list[MeshEvent] = []
@@ -517,16 +524,9 @@ class ExactPropagator:
                     continue
                 if why in ("nonfinite", "diverged"):
                     if g > 1:  # the first output point of event-grid step j that is non-finite or beyond the limit
-                        m, why, d = self._first_beyond(r, self._jump(self.flow(r), Z, j - 1))
-                        last = (j - 1) * g + m  # output steps from k to it
-                    else:
-                        last = j
-                    if why == "nonfinite":
-                        windows.append((k, last, r, Z))  # up to the point before it
-                        message = f"diverged: state not finite at t = {(k + last) * h_out:.6g} s"
-                    else:
-                        windows.append((k, last + 1, r, Z))  # up to and including it
-                        message = diverged(d, k + last)
+                        m, d = self._first_beyond(r, self._jump(self.flow(r), Z, j - 1))
+                        j = (j - 1) * g + m  # output steps from k to it
+                    message = self._stop(windows, k, j, d, r, Z)
                     break
                 t_ev = _time.perf_counter()
                 if g == 1:
@@ -535,7 +535,7 @@ class ExactPropagator:
                     windows.append((k, (j - 1) * g, r, Z))
                 Z, k = self._jump(self.flow(r), Z, j - 1), k + (j - 1) * g
                 if not np.all(np.isfinite(Z)):  # overflow where delta does not look: no event search on it
-                    message = f"diverged: state not finite at t = {k * h_out:.6g} s"
+                    message = self._not_finite(k)
                     break
                 if g == 1:
                     Z, r = self._event_step(Z, r, k * h_out, events)
@@ -546,12 +546,11 @@ class ExactPropagator:
                 if message:
                     break
             if not np.all(np.isfinite(Z)):
-                message = f"diverged: state not finite at t = {k * h_out:.6g} s"
+                message = self._not_finite(k)
                 break
             d = abs(float(self.ell @ Z))
             if d > self.divergence_limit:
-                windows.append((k, 1, r, Z))
-                message = diverged(d, k)
+                message = self._stop(windows, k, 0, d, r, Z)
                 break
         t_fill = _time.perf_counter()
         self.timing["stretches"] = t_fill - t_run - self.timing["events"]
