@@ -103,13 +103,13 @@ def energy_check(system: PiecewiseLinearSystem, traj: Trajectory) -> Trajectory:
     without the products M q', K q, B q' at every sample (most of a 100 kHz run's time otherwise)."""
     stride = int(traj.info.get("event_grid_stride", 1))
     nt = traj.t.size
-    at = slice(None) if stride == 1 or nt <= 2 else np.unique(np.r_[np.arange(0, nt, stride), nt - 1])
+    at = slice(None) if stride == 1 else np.unique(np.r_[np.arange(0, nt, stride), nt - 1])
     t = traj.t[at]
     E, P_in, P_d = system.energy_terms(t, traj.y[:, at], traj.yd[:, at])
     k = first_energy_growth(t, E, P_in, P_d)
     if k is None:
         return traj
-    sample = k if stride == 1 or nt <= 2 else int(at[k])
+    sample = k if stride == 1 else int(at[k])
     return _truncate(traj, sample, growth_message(float(traj.t[sample]), float(E[k]), float(E[0])))
 
 
