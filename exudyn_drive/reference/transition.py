@@ -5,7 +5,7 @@ b; A's last column is the back-flank load -k_G u_G V^T c, so one matrix serves c
 (b = 0) and back flank (b = 1), and a second one the gap. A flow holds
 
 - the base level L, the first with |A h / 2^L|_1 <= LEAF_NORM, where expm is evaluated
-  (`scipy.linalg.expm`: Pade approximant with its own scaling), and the levels L-1, ..., 0
+  (`expm.expm`: a Taylor polynomial with its own scaling), and the levels L-1, ..., 0
   (the step h) and below (steps 2^p h) by squaring, as in scaling and squaring;
 - the Taylor data of the base interval tau = h / 2^L, for the event search inside it:
   rows ell^T (A tau)^k / k! (delta = ell^T Z as a polynomial of the fraction s of tau) and
@@ -17,8 +17,7 @@ from __future__ import annotations
 from math import lgamma
 
 import numpy as np
-import scipy.linalg as sl
-
+from .expm import expm
 from .hermite import HERMITE_BASIS
 
 LEAF_NORM = 8.0  # |A tau|_1 of the base level: its Taylor series lose about two digits to cancellation
@@ -53,7 +52,7 @@ class Flow:
                  terms: int):
         self.A, self.h, self.base = A, float(h), int(level)
         self.tau = self.h / 2.0**self.base
-        self.levels: dict[int, np.ndarray] = {self.base: sl.expm(A * self.tau)}
+        self.levels: dict[int, np.ndarray] = {self.base: expm(A * self.tau)}
         for lev in range(self.base - 1, -1, -1):
             self.levels[lev] = self.levels[lev + 1] @ self.levels[lev + 1]
         K = terms

@@ -1,0 +1,119 @@
+"""The matrix exponential by scaling and squaring of a Taylor polynomial, in numpy products only.
+
+expm(X) = T_m(X / 2^s)^(2^s), with T_m the Taylor polynomial of degree m, evaluated by the
+Paterson-Stockmeyer scheme (powers X^2..X^q, then Horner in X^q: q - 1 + m / q - 1 products).
+theta_m is the backward-error bound of Al-Mohy and Higham (SIAM J. Sci. Comput. 33 (2011) 488,
+sec. 3): for |X|_1 <= theta_m, T_m(X) = expm(X + E) with |E|_1 <= 2^-53 |X|_1,
+from the power series of log(exp(-x) T_m(x)) (`backward_error_theta` computes it; a test
+recomputes the table). The fewest squarings come first, then the fewest products: up to
+|X|_1 = theta_48 = 8.02 no squaring at all (the exact propagator's base level has |X|_1 <= 8).
+
+Why squarings first: measured on the full drive's regime matrices (|X|_1 = 6.08), against the
+exponential in extended precision rounded to double, the event times of the 0.2 s backlash run
+moved by 3e-14 s with no squaring (degree 42) and by scipy's Pade approximant (one squaring),
+by 9e-14 s with one squaring (degree 30), and by 7e-13 to 1.2e-12 s with two or three (degrees
+16 to 30, 9 or 10 products): the errors of squaring are of the same size in norm, but the
+hammering gear amplifies them.
+
+Why not `scipy.linalg.expm`: for the 378 x 378 regime matrices it takes as long as 15 matrix
+products (its norm estimates and the Pade denominator's solve), and it holds the interpreter lock
+in part, so that the two regimes' flows could not be built in two threads. This one takes 11
+products there, and numpy's products release the lock.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+from math import ceil, factorial, log2
+
+import numpy as np
+
+# (degree m, block q, theta_m): theta_m from `backward_error_theta(m)`; where the published tables list the degree
+# (Higham and Al-Mohy, Acta Numerica 19 (2010) 159, Table A.3; Al-Mohy and Higham 2011, Table 3.1), they print
+# the same to their three digits (0.300, 0.781, 1.44, 2.43, 3.54 at m = 12, 16, 20, 25, 30; 16: 0.7803 here)
+TAYLOR_DEGREES = ((12, 3, 0.299615891381158), (16, 4, 0.7802874256626574), (20, 5, 1.4382525968043367),
+                  (25, 5, 2.428582524442826), (30, 6, 3.539666348743689), (36, 6, 4.972915626191981),
+                  (42, 6, 6.4756827360799845), (48, 6, 8.02359472893998))
+
+
+def products(m: int, q: int) -> int:
+    """Matrix products of the Paterson-Stockmeyer evaluation of degree m in blocks of q (q divides m)."""
+    return q - 1 + m // q - 1
+
+
+def choose_degree(norm: float) -> tuple[int, int, int]:
+    """(m, q, s) for |X|_1 = norm: the fewest squarings s, then the fewest products."""
+    best = None
+    for m, q, theta in TAYLOR_DEGREES:
+        s = max(0, ceil(log2(norm / theta))) if norm > theta else 0
+        cost = (s, products(m, q))
+        if best is None or cost < best[0]:
+            best = (cost, (m, q, s))
+    return best[1]
+
+
+def taylor(X: np.ndarray, m: int, q: int) -> np.ndarray:
+    """T_m(X) = sum_k X^k / k!, k <= m, by Paterson-Stockmeyer: Horner in X^q over blocks of q terms,
+    B_i = sum_{j < q} X^j / (i q + j)!, all blocks at once as one product of coefficients and powers."""
+    n, L = X.shape[0], m // q
+    powers = np.empty((q, n, n))  # X^1..X^q
+    powers[0] = X
+    for j in range(1, q):
+        np.matmul(powers[j - 1], X, out=powers[j])
+    coeff = np.array([[1.0 / factorial(i * q + j) for j in range(1, q)] for i in range(L)])
+    blocks = (coeff @ powers[:q - 1].reshape(q - 1, n * n)).reshape(L, n, n)
+    for i in range(L):
+        blocks[i].flat[::n + 1] += 1.0 / factorial(i * q)
+    R = blocks[L - 1] + powers[q - 1] / factorial(m)
+    for i in range(L - 2, -1, -1):
+        R = powers[q - 1] @ R
+        R += blocks[i]
+    return R
+
+
+def expm(X: np.ndarray) -> np.ndarray:
+    """exp(X) of a square real matrix (scaling and squaring of a Taylor polynomial, see the module)."""
+    X = np.asarray(X, dtype=float)
+    norm = float(np.abs(X).sum(axis=0).max()) if X.size else 0.0
+    if not np.isfinite(norm):
+        raise ValueError("expm: the matrix has entries that are not finite")
+    m, q, s = choose_degree(norm)
+    E = taylor(X / 2.0**s, m, q)
+    for _ in range(s):
+        E = E @ E
+    return E
+
+
+def backward_error_theta(m: int, terms: int = 80, u: float = 2.0**-53) -> float:
+    """theta_m: the largest x with sum_{k > m} |c_k| x^(k-1) <= u, c_k the series of log(exp(-x) T_m(x)).
+
+    Exact rational series up to x^(m + terms), then bisection in floating point."""
+    N = m + terms
+    e_minus = [Fraction((-1) ** k, factorial(k)) for k in range(N + 1)]
+    g = [sum((e_minus[k - j] * Fraction(1, factorial(j)) for j in range(min(k, m) + 1)), Fraction(0))
+         for k in range(N + 1)]
+    g[0] -= 1  # exp(-x) T_m(x) - 1 = O(x^(m+1))
+
+    def times(a: list, b: list) -> list:
+        out = [Fraction(0)] * (N + 1)
+        for i, x in enumerate(a):
+            if x:
+                for j in range(N + 1 - i):
+                    if b[j]:
+                        out[i + j] += x * b[j]
+        return out
+
+    log_series, power, k = [Fraction(0)] * (N + 1), g, 1
+    while any(power):  # log(1 + g) = sum (-1)^(k+1) g^k / k
+        for i in range(N + 1):
+            log_series[i] += Fraction((-1) ** (k + 1), k) * power[i]
+        power, k = times(power, g), k + 1
+    coeffs = [abs(float(x)) for x in log_series]
+
+    def bound(x: float) -> float:
+        return sum(ck * x ** (i - 1) for i, ck in enumerate(coeffs) if i > 0)
+
+    lo, hi = 0.0, 20.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if bound(mid) <= u else (lo, mid)
+    return lo

@@ -1,0 +1,85 @@
+"""The exact propagator's matrix exponential against published bounds, closed forms and scipy."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+from exudyn_drive.reference.expm import TAYLOR_DEGREES, backward_error_theta, choose_degree, expm, products
+
+# theta_m for u = 2^-53, as printed: m <= 30 from Higham and Al-Mohy, "Computing matrix functions", Acta Numerica 19
+# (2010) 159, Table A.3; m >= 35 from Al-Mohy and Higham, SIAM J. Sci. Comput. 33 (2011) 488, Table 3.1
+PUBLISHED_THETA = {9: 8.96e-2, 12: 3.00e-1, 16: 7.81e-1, 18: 1.09, 20: 1.44, 25: 2.43, 30: 3.54, 35: 4.7, 40: 6.0,
+                   45: 7.2, 50: 8.5}
+
+
+@pytest.mark.parametrize("m", sorted(PUBLISHED_THETA))
+def test_backward_error_theta_reproduces_the_published_table(m):
+    """To 0.2 % where three digits are printed (the rounding of the third digit; m = 16 is off by 0.09 %: 0.7803
+    against 7.81e-1), to 1 % where two are. A bound for u = 2^-52 would be 1.2 % (m = 50) to 8 % (m = 9) larger."""
+    assert backward_error_theta(m) == pytest.approx(PUBLISHED_THETA[m], rel=2e-3 if m < 35 else 1e-2)
+
+
+def test_the_table_in_the_module_is_what_the_series_gives():
+    for m, q, theta in TAYLOR_DEGREES:
+        assert m % q == 0
+        assert backward_error_theta(m) == pytest.approx(theta, rel=1e-12)
+
+
+@pytest.mark.parametrize("norm, expected", [(0.1, (12, 3, 0)), (6.08, (42, 6, 0)), (8.0, (48, 6, 0)),
+                                            (8.1, (36, 6, 1)), (100.0, (42, 6, 4))])
+def test_the_fewest_squarings_come_first_then_the_fewest_products(norm, expected):
+    m, q, s = choose_degree(norm)
+    assert (m, q, s) == expected
+    theta = dict((mm, th) for mm, _, th in TAYLOR_DEGREES)
+    assert norm / 2.0**s <= theta[m]  # within the backward-error bound
+    # no degree of the table does with fewer squarings, nor with as few squarings and fewer products
+    for mm, qq, th in TAYLOR_DEGREES:
+        ss = max(0, int(np.ceil(np.log2(norm / th)))) if norm > th else 0
+        assert (ss, products(mm, qq)) >= (s, products(m, q))
+
+
+def _damped_rotations(rng, n_blocks: int, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """X = T D T^-1 with D block diagonal (2x2 blocks [[s, w], [-w, s]] and one Jordan block [[l, 1], [0, l]]), and
+    exp(X) = T exp(D) T^-1 in closed form: e^s [[cos w, sin w], [-sin w, cos w]], e^l [[1, 1], [0, 1]]."""
+    n = 2 * n_blocks + 2
+    D, E = np.zeros((n, n)), np.zeros((n, n))
+    for b in range(n_blocks):
+        s, w = -scale * rng.uniform(0.0, 0.5), scale * rng.uniform(0.2, 1.0)
+        i = 2 * b
+        D[i:i + 2, i:i + 2] = [[s, w], [-w, s]]
+        E[i:i + 2, i:i + 2] = np.exp(s) * np.array([[np.cos(w), np.sin(w)], [-np.sin(w), np.cos(w)]])
+    lam = -0.3 * scale
+    D[-2:, -2:] = [[lam, 1.0], [0.0, lam]]
+    E[-2:, -2:] = np.exp(lam) * np.array([[1.0, 1.0], [0.0, 1.0]])
+    T = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)  # condition number about 10
+    Ti = np.linalg.inv(T)
+    return T @ D @ Ti, T @ E @ Ti
+
+
+@pytest.mark.parametrize("scale", [0.05, 1.0, 3.0, 6.0, 40.0])
+def test_expm_of_damped_rotations_matches_the_closed_form(scale):
+    """Up to |X|_1 = 8 without squaring, beyond it with (scale 40: |X|_1 about 60)."""
+    X, E = _damped_rotations(np.random.default_rng(3), 20, scale)
+    got = expm(X)
+    assert np.abs(got - E).max() <= 1e-13 * max(1.0, np.abs(E).max())
+
+
+def test_expm_agrees_with_scipy_on_the_drive_regime_matrices(model):
+    """The full drive's regime matrices at the propagator's base level (|X|_1 = 6.1): no squaring, degree 42;
+    scipy's Pade approximant (one squaring) agrees to 7e-15 of the largest entry (measured)."""
+    from exudyn_drive.reference.exact import ExactPropagator
+    from exudyn_drive.reference.run import build_system
+
+    p = ExactPropagator(build_system(model, "backlash"), 1e-4)
+    for A in p.A.values():
+        X = A * (p.h / 2.0**p.base)
+        assert choose_degree(float(np.abs(X).sum(axis=0).max()))[2] == 0
+        E = sl.expm(X)
+        assert np.abs(expm(X) - E).max() <= 2e-14 * np.abs(E).max()
+
+
+def test_expm_refuses_a_matrix_that_is_not_finite():
+    X = np.eye(3)
+    X[1, 2] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        expm(X)
