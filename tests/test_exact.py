@@ -377,3 +377,59 @@ def test_switch_inside_a_base_interval_equals_two_matrix_exponentials():
             d_expect = p.ell @ expm(F1.A * (x * tau)) @ Ze
             d_got = leaf.piece.delta(np.array([s_e + x]))[0][0]
             assert abs(d_got - d_expect) < 1e-13 * np.abs(p.ell @ Ze) + 1e-25
+
+
+@pytest.mark.parametrize("h", [1e-4, 1e-5], ids=["10 kHz", "100 kHz"])
+def test_threads_give_the_run_of_one_thread_bit_for_bit(model, monkeypatch, h):
+    """The regime flows built at once in two threads, and the fill's second pass in two halves: each thread computes
+    what the one thread did, on disjoint data; any race would show as a difference (or as a non-deterministic one)."""
+    from exudyn_drive import cache
+    from exudyn_drive.reference import exact
+
+    s = build_system(model, "backlash")
+    runs = []
+    for threads in (1, 2, 2):
+        monkeypatch.setattr(exact, "THREADS", threads)
+        with cache.disabled():
+            runs.append(propagate_exact(s, 0.03, h))
+    for tr in runs[1:]:
+        assert np.array_equal(tr.y, runs[0].y) and np.array_equal(tr.yd, runs[0].yd)
+        assert tr.events == runs[0].events and len(tr.events) > 2
+
+
+def test_the_fill_by_stacked_powers_equals_the_step_by_step_chain(model, monkeypatch):
+    """100 kHz output (8 output steps per event-grid step): the 7 output points after each grid point formed from it by
+    the powers P, P^2, .. P^STACK at once, against STACK = 1 (each point from the one before, as the fill did before):
+    equal to rounding, q to 1e-13 and q' to 1e-11 of their peaks (measured 6e-15 and 1.7e-12)."""
+    from exudyn_drive import cache
+    from exudyn_drive.reference import exact
+
+    s = build_system(model, "backlash")
+    runs = {}
+    for stack in (1, 3, 7):
+        monkeypatch.setattr(exact, "STACK", stack)
+        with cache.disabled():
+            runs[stack] = propagate_exact(s, 0.03, 1e-5)
+    for stack in (3, 7):
+        assert runs[stack].events == runs[1].events  # the stepping does not depend on the fill
+        np.testing.assert_allclose(runs[stack].y, runs[1].y, rtol=0, atol=1e-13 * np.abs(runs[1].y).max())
+        np.testing.assert_allclose(runs[stack].yd, runs[1].yd, rtol=0, atol=1e-11 * np.abs(runs[1].yd).max())
+
+
+def test_a_callers_error_state_holds_in_the_threads(monkeypatch):
+    """A diverging run whose caller silences overflow (np.errstate) warns of nothing, also from the threads that
+    build the flows and fill the output (they run in a copy of the caller's context), with warnings as errors."""
+    import warnings
+
+    from exudyn_drive.reference import exact
+
+    monkeypatch.setattr(exact, "DEFAULT_EVENT_STEP", 1.0)
+    s = PiecewiseLinearSystem(M=np.diag([1.0, 0.01]), B=np.diag([-25.0, -2 * 0.01 * 0.01 * 1e5]),
+                              K=np.diag([4e4, 1e8]), c=np.array([1.0, 0.0]), k_G=4e4, b_G=0.0, u_G=1.0,
+                              f_const=np.zeros(2), load_shape=np.zeros(2), backlash=True, y0=np.array([-8.2e-10, 1e-3]),
+                              torque=NO_TORQUE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with np.errstate(over="ignore", invalid="ignore"):
+            tr = propagate_exact(s, 1.5, 1e-4, yd0=np.array([1.14e-7, 0.0]))
+    assert tr.info["event_grid_stride"] > 1 and not tr.complete and tr.message.startswith("diverged")

@@ -30,21 +30,26 @@ one after it, as a correction of the old regime's state at the end of the interv
 Propagation. Stretches without events are not stepped by h: the states at window starts
 follow by expm(A M h) (M = 2^p event-grid steps), delta and its rate at the M grid points in
 between by M precomputed rows ell^T expm(A j h) (the checks above, vectorized), and the states
-on the output grid at the end, by products of expm(A h) and expm(A h_out) with the states of
-every window at once (matrix-matrix instead of matrix-vector products). The output does not
-change the event search: output steps of h and of h / 2^e give the same events and states.
+on the output grid at the end, by products of expm(A h) with the states of every window at once
+(matrix-matrix instead of matrix-vector products), and with an output finer than the event grid,
+the output points after each grid point from it by the stacked powers of expm(A h_out). The
+output does not change the event search: output steps of h and of h / 2^e give the same events
+and states. The two regimes' matrices are built at once in two threads (THREADS), and the fill's
+second pass in two halves.
 """
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import time as _time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.linalg as sl
 
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
 from .. import cache
-from .hermite import HERMITE_SAMPLES_PY, marked, outside, regime_scalar
+from .hermite import HERMITE_SAMPLES_PY, marked, regime_scalar
 from .leaf import LeafSolver
 from .system import PiecewiseLinearSystem
 from .trajectory import Trajectory
@@ -69,6 +74,10 @@ FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 # than it brings: measured on 2 shared cores, the default (2 threads) made the full 10 kHz run 3 to 8
 # times slower.
 BLAS_THREADS: int | None = 1
+# Threads of a run's matrix work: the regime flows are built at once, and the fill's second pass runs in two
+# halves; their products release the interpreter lock and take one BLAS thread each (1: one after the other).
+THREADS = 2
+STACK = 3  # output steps after a state that the fill forms in one product (`_step_stack`)
 _controller = None
 
 
@@ -83,6 +92,18 @@ def _blas_limit():
             return contextlib.nullcontext()
         _controller = ThreadpoolController()
     return _controller.limit(limits=BLAS_THREADS, user_api="blas")
+
+
+def _in_threads(tasks: list) -> None:
+    """Run the calls (function, *args) at once in THREADS threads (one after the other for THREADS = 1), each
+    in a copy of the caller's context (numpy's error state included: a caller's np.errstate holds there too)."""
+    if THREADS > 1 and len(tasks) > 1:
+        with ThreadPoolExecutor(max_workers=min(THREADS, len(tasks))) as pool:
+            for future in [pool.submit(contextvars.copy_context().run, *task) for task in tasks]:
+                future.result()
+    else:
+        for f, *args in tasks:
+            f(*args)
 
 
 def _hermite_root(d0: float, v0: float, d1: float, v1: float, thr: float) -> float:
@@ -197,6 +218,7 @@ class ExactPropagator:
                                self.max_level)
         self._flows: dict[str, Flow] = {}
         self._flow_keys: dict[str, bytes] = {}
+        self._derived: dict[tuple, np.ndarray] = {}
         self.regimes_used: set[int] = set()
         self.window_level = {r: int(min(MAX_WINDOW_LEVEL, max(0, round(np.log2(WINDOW_SPAN[f] / self.h)))))
                              for r, f in FLOW_OF.items()}
@@ -221,15 +243,39 @@ class ExactPropagator:
         return A
 
     def flow(self, r: int) -> Flow:
+        """The flow of regime r (built on first use)."""
         key = FLOW_OF[r]
         if key not in self._flows:
-            t0 = _time.perf_counter()
-            args = (self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K)
-            self._flow_keys[key] = cache.digest(*args)
-            self._flows[key] = cache.cached("flow", self._flow_keys[key], lambda: Flow(*args))
-            self.timing["matrices"] += _time.perf_counter() - t0
+            self._build_flow(key)
         self.regimes_used.add(r)
         return self._flows[key]
+
+    def _build_flow(self, key: str) -> None:
+        args = (self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K)
+        self._flow_keys[key] = digest = cache.digest(*args)
+        self._flows[key] = cache.cached("flow", digest, lambda: Flow(*args))
+
+    def _prepare(self, key: str) -> None:
+        """The flow ``key`` with what a run takes of it: the window's matrix and check rows, the rows of the first
+        block of the event search and of the output steps of an event-grid step, the fill's step matrices."""
+        self._build_flow(key)
+        F, p = self._flows[key], self.window_level[next(r for r, f in FLOW_OF.items() if f == key)]
+        F.matrix(-p)
+        F.rows(0, p, self.ell, self.ell_dot)
+        if self.base:
+            lev, q = self._block_levels(0)
+            F.rows(lev, q, self.ell, self.ell_dot)
+        self._physical_step(key, 0)
+        if self.fine:
+            F.rows(self.fine, self.fine, self.ell, self.ell_dot)
+            self._step_stack(key)
+
+    def _prepare_flows(self) -> None:
+        """`_prepare` every flow of the system, at once in THREADS threads (numpy's products release the
+        interpreter lock; each flow of the full drive takes about 0.1 s on one thread)."""
+        t0 = _time.perf_counter()
+        _in_threads([(self._prepare, key) for key in ("stiff", "gap") if key in self.A and key not in self._flows])
+        self.timing["matrices"] += _time.perf_counter() - t0
 
     @staticmethod
     def _flag(r: int) -> float:
@@ -260,12 +306,11 @@ class ExactPropagator:
         marked ones, in time order, are refined by the next block, or at the base level by the leaf
         solver. After a marked interval the rows of the (new) regime are applied to its end state.
         """
-        rest = self.base - level
-        if rest == 0:
+        if level == self.base:
             return self.leaf.solve(self.flow, self._flag, Z, self.flow(r).matrix(level) @ Z, r, t0,
                                    self.h / 2.0**level, events)
-        q = -(-rest // -(-rest // CHUNK))  # the remaining levels in near-equal blocks of at most CHUNK
-        lev, n = level + q, 2**q
+        lev, q = self._block_levels(level)
+        n = 2**q
         length = self.h / 2.0**lev
         i = 0
         while True:
@@ -279,6 +324,13 @@ class ExactPropagator:
             i += j + 1
             if i == n:
                 return Z, r
+
+    def _block_levels(self, level: int) -> tuple[int, int]:
+        """(level + q, q) of the block after ``level``: the levels left to the base in near-equal blocks of at
+        most CHUNK."""
+        rest = self.base - level
+        q = -(-rest // -(-rest // CHUNK))
+        return level + q, q
 
     def _fine_steps(self, Z: np.ndarray, r: int, k: int, count: int, events: list, windows: list
                     ) -> tuple[np.ndarray, int, str]:
@@ -359,22 +411,14 @@ class ExactPropagator:
     def _scan(self, r: int, Z: np.ndarray, M: int) -> tuple[int, str, float]:
         """The first of the next M grid intervals that is marked (1..M; 0 if none), why, and |delta| there.
 
-        delta at the M + 1 points and the Hermite samples of the M intervals are rows of the flow
-        (`Flow.scan_rows`) times Z: one matrix-vector product.
+        delta and its rate at the M + 1 points are the flow's rows times Z (`_ends`: one product of 2 M
+        rows), and the Hermite samples in between follow from them (`hermite.marked`).
         """
-        Rd, RH = self.flow(r).scan_rows(self.window_level[r], self.h, self.ell, self.ell_dot)
-        d = Rd[:M + 1] @ Z
+        d, v = self._ends(self.flow(r), 0, self.window_level[r], Z, M, self.h)
+        bad = marked(r, d, v, self.system.u_G) if self.system.backlash else ~np.isfinite(d[1:])
         # (np.count_nonzero for "any": a third of the time of ndarray.any on these short arrays, and most
         # windows have nothing marked)
-        if self.system.backlash:
-            u = self.system.u_G
-            at_points, inside = outside(r, d[1:], u), outside(r, RH[:7 * M] @ Z, u)
-            bad = (at_points | inside.reshape(M, 7).any(axis=1)
-                   if np.count_nonzero(at_points) or np.count_nonzero(inside) else None)
-        else:
-            bad = ~np.isfinite(d[1:])
-            bad = bad if np.count_nonzero(bad) else None
-        first = 0 if bad is None else int(np.argmax(bad)) + 1
+        first = int(np.argmax(bad)) + 1 if np.count_nonzero(bad) else 0
         big = np.abs(d[1:first or None]) > self.divergence_limit
         if np.count_nonzero(big):
             j = int(np.argmax(big)) + 1
@@ -392,10 +436,17 @@ class ExactPropagator:
         out[:, 2 * n:] = Z[:, 2 * n:]
         return out
 
+    def _kept(self, kind: str, key: str, level: int, compute) -> np.ndarray:
+        """A matrix derived from flow ``key``: kept by this propagator (a run prepares it in `_prepare` and uses
+        it in the fill, also with `cache` off) and shared through `cache` between propagators."""
+        if (kind, key, level) not in self._derived:
+            self._derived[(kind, key, level)] = cache.cached(
+                kind, self._flow_keys[key] + self._modes_key + cache.digest(level), compute)
+        return self._derived[(kind, key, level)]
+
     def _physical_step(self, key: str, level: int) -> np.ndarray:
         """expm(A h / 2^level) of a flow in the coordinates [y, y', z, 1, b]: T Phi T^-1, T^-1 from V^T M V = I."""
-        return cache.cached("physical_step", self._flow_keys[key] + self._modes_key + cache.digest(level),
-                            lambda: self._compute_physical_step(key, level))
+        return self._kept("physical_step", key, level, lambda: self._compute_physical_step(key, level))
 
     def _compute_physical_step(self, key: str, level: int) -> np.ndarray:
         P, n, V = self._flows[key].matrix(level), self.n, self.V
@@ -424,11 +475,47 @@ class ExactPropagator:
             out[starts[:m] + j * stride] = work[:m]
             states, work = work, states
 
+    def _step_stack(self, key: str) -> np.ndarray:
+        """(N, S N): the transposed physical steps [P^1 ... P^S] of one output step, S = min(2^fine - 1, STACK),
+        P^j = P^(j-1) P (the fill's second pass: S output points after a state in one product)."""
+        def stack() -> np.ndarray:
+            P = self._physical_step(key, self.fine)
+            S, N = min(2**self.fine - 1, STACK), self.N
+            out, Pj = np.empty((N, S * N)), P
+            for j in range(S):
+                if j:
+                    Pj = Pj @ P
+                out[:, j * N:(j + 1) * N] = Pj.T
+            out.setflags(write=False)
+            return out
+        return self._kept("step_stack", key, self.fine, stack)
+
+    def _spread(self, out: np.ndarray, points: np.ndarray, after: np.ndarray, key: str) -> None:
+        """out[p + j] for j = 1..a - 1 of every event-grid point p with a = after[.] output points (itself
+        included): the points with a whole grid step after them by the stacked powers (`_step_stack`, one
+        product per S output points of all of them), the others (a window's last) by `_chain`."""
+        g, N = 2**self.fine, self.N
+        full = after == g
+        if not np.all(full):
+            self._chain(out, points[~full], after[~full], 1, self._physical_step(key, self.fine).T)
+        base = points[full]
+        if not base.size:
+            return
+        stack = self._step_stack(key)
+        S = stack.shape[1] // N
+        for c in range(0, g - 1, S):
+            w = min(S, g - 1 - c)
+            W = out[base] @ stack[:, :w * N]  # (points, w N): the w output points after each
+            out[(base[:, None] + np.arange(1, w + 1)).ravel()] = W.reshape(-1, N)
+            base = base + w
+
     def _fill(self, windows: list, nt: int) -> np.ndarray:
         """All output states (nt, N) in the coordinates [y, y', z, 1, b]: each window's start from its modal
         state, then products with the physical step matrices and the states of every window at once. With an
         event grid of g > 1 output steps: first the event-grid points of every window (expm(A g h_out)), then
-        the output points after each of them (expm(A h_out)), both as products over all windows."""
+        the output points after each of them (`_spread`), both as products over all windows. The second pass,
+        most of the work, in halves that write disjoint rows, in THREADS threads (the first pass in threads was
+        slower: its products are short)."""
         out = np.empty((nt, self.N))
         out[np.array([w[0] for w in windows])] = self._to_physical(np.array([w[3] for w in windows]))
         g = 2**self.fine
@@ -436,16 +523,18 @@ class ExactPropagator:
         for k0, count, r, _ in windows:
             if count > 1:
                 groups.setdefault(FLOW_OF[r], []).append((k0, count))
+        second = []
         for key, group in groups.items():
             k0s, counts = np.array([w[0] for w in group]), np.array([w[1] for w in group])
-            if g == 1:
-                self._chain(out, k0s, counts, 1, self._physical_step(key, 0).T)
-                continue
             coarse = (counts - 1) // g + 1  # event-grid points of each window (its start included)
             self._chain(out, k0s, coarse, g, self._physical_step(key, 0).T)
-            points = np.repeat(k0s, coarse) + g * (np.arange(coarse.sum()) - np.repeat(np.cumsum(coarse) - coarse, coarse))
-            after = np.minimum(g, np.repeat(k0s + counts, coarse) - points)  # the point and its output points after it
-            self._chain(out, points, after, 1, self._physical_step(key, self.fine).T)
+            if g > 1:
+                points = np.repeat(k0s, coarse) + g * (np.arange(coarse.sum()) - np.repeat(np.cumsum(coarse) - coarse, coarse))
+                after = np.minimum(g, np.repeat(k0s + counts, coarse) - points)  # the point and its output points after it
+                half = points.size // 2
+                second += [(self._spread, out, points[:half], after[:half], key),
+                           (self._spread, out, points[half:], after[half:], key)]
+        _in_threads(second)
         return out
 
     def _stop_in_output(self, out: np.ndarray, message: str) -> tuple[np.ndarray, str]:
@@ -487,9 +576,7 @@ class ExactPropagator:
         y0 = s.y0 if y0 is None else y0
         yd0 = np.zeros(s.n) if yd0 is None else yd0
         n_steps = int(round(t_end / h_out))
-        for r0 in ((CONTACT, GAP) if s.backlash else (CONTACT,)):  # the matrices, timed on their own
-            self.flow(r0)
-        self.regimes_used.clear()
+        self._prepare_flows()  # the matrices, timed on their own
         t_run = _time.perf_counter()
         Z = self.initial_state(y0, yd0)
         r = s.regime_of(float(self.ell @ Z))

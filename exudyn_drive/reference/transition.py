@@ -17,8 +17,8 @@ from __future__ import annotations
 from math import lgamma
 
 import numpy as np
+
 from .expm import expm
-from .hermite import HERMITE_BASIS
 
 LEAF_NORM = 8.0  # |A tau|_1 of the base level: its Taylor series lose about two digits to cancellation
 TAYLOR_TOL = 1e-18  # the Taylor data end where (|A tau|_1)^k / k! falls below this
@@ -91,20 +91,6 @@ class Flow:
                 R = np.vstack([R, R @ self.matrix(level - i)])
             self._rows[(level, q)] = np.vstack([R[2:], R0 @ self.matrix(level - q)])
         return self._rows[(level, q)]
-
-
-    def scan_rows(self, q: int, h: float, ell: np.ndarray, ell_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rows for the check of the 2^q grid intervals after a state: delta at the 2^q + 1 points
-        (2^q + 1, N), and the Hermite samples of delta (values and rates h ell_dot) inside each interval
-        (7 * 2^q, N), interval by interval."""
-        if ("scan", q) not in self._rows:
-            R = np.vstack([np.vstack([ell, ell_dot]), self.rows(0, q, ell, ell_dot)])
-            d, v = R[0::2], R[1::2] * h
-            B = HERMITE_BASIS
-            H = (B[None, :, 0, None] * d[:-1, None, :] + B[None, :, 1, None] * v[:-1, None, :]
-                 + B[None, :, 2, None] * d[1:, None, :] + B[None, :, 3, None] * v[1:, None, :])
-            self._rows[("scan", q)] = (np.ascontiguousarray(d), H.reshape(-1, R.shape[1]))
-        return self._rows[("scan", q)]
 
 
 def beta_table(K: int) -> np.ndarray:
