@@ -424,6 +424,8 @@ def test_a_callers_error_state_holds_in_the_threads(monkeypatch):
     from exudyn_drive.reference import exact
 
     monkeypatch.setattr(exact, "DEFAULT_EVENT_STEP", 1.0)
+    monkeypatch.setattr(exact, "THREADS", 2)
+    monkeypatch.setattr(exact, "THREADS_MIN_STATE", 0)  # threads for this 2-DOF system too
     s = PiecewiseLinearSystem(M=np.diag([1.0, 0.01]), B=np.diag([-25.0, -2 * 0.01 * 0.01 * 1e5]),
                               K=np.diag([4e4, 1e8]), c=np.array([1.0, 0.0]), k_G=4e4, b_G=0.0, u_G=1.0,
                               f_const=np.zeros(2), load_shape=np.zeros(2), backlash=True, y0=np.array([-8.2e-10, 1e-3]),
@@ -433,3 +435,19 @@ def test_a_callers_error_state_holds_in_the_threads(monkeypatch):
         with np.errstate(over="ignore", invalid="ignore"):
             tr = propagate_exact(s, 1.5, 1e-4, yd0=np.array([1.14e-7, 0.0]))
     assert tr.info["event_grid_stride"] > 1 and not tr.complete and tr.message.startswith("diverged")
+
+
+def test_the_thread_count_comes_from_the_environment_and_sweep_workers_get_one(monkeypatch):
+    from exudyn_drive.errors import DriveInputError
+    from exudyn_drive.reference import exact
+    from exudyn_drive.studies.executors import single_threaded_children
+
+    monkeypatch.setattr(exact, "THREADS", None)
+    monkeypatch.delenv("EXUDYN_DRIVE_THREADS", raising=False)
+    assert exact.thread_count() == 2
+    with single_threaded_children():  # what a sweep's worker processes start with
+        assert exact.thread_count() == 1
+    for bad in ("0", "two", "-1", ""):
+        monkeypatch.setenv("EXUDYN_DRIVE_THREADS", bad)
+        with pytest.raises(DriveInputError, match="EXUDYN_DRIVE_THREADS = .*expected a whole number of threads"):
+            exact.thread_count()

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import os
 import time as _time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -48,6 +49,7 @@ import numpy as np
 import scipy.linalg as sl
 
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
+from ..errors import DriveInputError
 from .. import cache
 from .hermite import HERMITE_SAMPLES_PY, marked, regime_scalar
 from .leaf import LeafSolver
@@ -75,8 +77,13 @@ FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 # times slower.
 BLAS_THREADS: int | None = 1
 # Threads of a run's matrix work: the regime flows are built at once, and the fill's second pass runs in two
-# halves; their products release the interpreter lock and take one BLAS thread each (1: one after the other).
-THREADS = 2
+# halves; their products release the interpreter lock and take one BLAS thread each. THREADS = None: the
+# environment's EXUDYN_DRIVE_THREADS, else 2 (a sweep's worker processes, one per core, get 1:
+# `studies.executors.single_threaded_children`); 1: one after the other. Only for systems of at least
+# THREADS_MIN_STATE states: the condensed m = 80 (164 states) took 0.087 instead of 0.083 s per sweep case in
+# two threads, m = 120 (244) the same, the full drive (378) 0.13 instead of 0.20 s for its two flows.
+THREADS: int | None = None
+THREADS_MIN_STATE = 300
 STACK = 3  # output steps after a state that the fill forms in one product (`_step_stack`)
 _controller = None
 
@@ -94,11 +101,23 @@ def _blas_limit():
     return _controller.limit(limits=BLAS_THREADS, user_api="blas")
 
 
-def _in_threads(tasks: list) -> None:
-    """Run the calls (function, *args) at once in THREADS threads (one after the other for THREADS = 1), each
-    in a copy of the caller's context (numpy's error state included: a caller's np.errstate holds there too)."""
-    if THREADS > 1 and len(tasks) > 1:
-        with ThreadPoolExecutor(max_workers=min(THREADS, len(tasks))) as pool:
+def thread_count() -> int:
+    """THREADS, or EXUDYN_DRIVE_THREADS from the environment (default 2)."""
+    if THREADS is not None:
+        return THREADS
+    value = os.environ.get("EXUDYN_DRIVE_THREADS", "2")
+    if not (value.strip().isdigit() and int(value) >= 1):
+        raise DriveInputError(f"EXUDYN_DRIVE_THREADS = {value!r}: expected a whole number of threads, at least 1")
+    return int(value)
+
+
+def _in_threads(tasks: list, N: int) -> None:
+    """Run the calls (function, *args) at once in `thread_count` threads, each in a copy of the caller's context
+    (numpy's error state included: a caller's np.errstate holds there too); one after the other for one thread
+    or a system of fewer than THREADS_MIN_STATE states N."""
+    threads = thread_count() if N >= THREADS_MIN_STATE else 1
+    if threads > 1 and len(tasks) > 1:
+        with ThreadPoolExecutor(max_workers=min(threads, len(tasks))) as pool:
             for future in [pool.submit(contextvars.copy_context().run, *task) for task in tasks]:
                 future.result()
     else:
@@ -271,10 +290,10 @@ class ExactPropagator:
             self._step_stack(key)
 
     def _prepare_flows(self) -> None:
-        """`_prepare` every flow of the system, at once in THREADS threads (numpy's products release the
+        """`_prepare` every flow of the system, at once in threads (`_in_threads`; numpy's products release the
         interpreter lock; each flow of the full drive takes about 0.1 s on one thread)."""
         t0 = _time.perf_counter()
-        _in_threads([(self._prepare, key) for key in ("stiff", "gap") if key in self.A and key not in self._flows])
+        _in_threads([(self._prepare, key) for key in ("stiff", "gap") if key in self.A and key not in self._flows], self.N)
         self.timing["matrices"] += _time.perf_counter() - t0
 
     @staticmethod
@@ -514,8 +533,8 @@ class ExactPropagator:
         state, then products with the physical step matrices and the states of every window at once. With an
         event grid of g > 1 output steps: first the event-grid points of every window (expm(A g h_out)), then
         the output points after each of them (`_spread`), both as products over all windows. The second pass,
-        most of the work, in halves that write disjoint rows, in THREADS threads (the first pass in threads was
-        slower: its products are short)."""
+        most of the work, in halves that write disjoint rows, in threads (`_in_threads`; the first pass in
+        threads was slower: its products are short)."""
         out = np.empty((nt, self.N))
         out[np.array([w[0] for w in windows])] = self._to_physical(np.array([w[3] for w in windows]))
         g = 2**self.fine
@@ -534,7 +553,7 @@ class ExactPropagator:
                 half = points.size // 2
                 second += [(self._spread, out, points[:half], after[:half], key),
                            (self._spread, out, points[half:], after[half:], key)]
-        _in_threads(second)
+        _in_threads(second, self.N)
         return out
 
     def _stop_in_output(self, out: np.ndarray, message: str) -> tuple[np.ndarray, str]:

@@ -12,7 +12,7 @@ Running across machines (Dask, see also docs/sweeps.md)::
 
     # every machine: the same Python environment with exudyn_drive and dask[distributed]
     head$    dask scheduler                                    # listens on tcp://head:8786
-    nodeK$   OMP_NUM_THREADS=1 dask worker tcp://head:8786 --nworkers 2 --nthreads 1
+    nodeK$   OMP_NUM_THREADS=1 EXUDYN_DRIVE_THREADS=1 dask worker tcp://head:8786 --nworkers 2 --nthreads 1
     client$  exudyn-drive sweep --cluster dask:tcp://head:8786 --speed-kmh 80 120 160 200 \\
                  --s0 0.003 0.005 0.01 0.02 --out out/sweep
 """
@@ -26,13 +26,15 @@ from typing import Callable, Iterable, Iterator
 
 from ..errors import DriveInputError
 
-THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+# BLAS threads, and the exact propagator's own (`reference.exact.thread_count`)
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "EXUDYN_DRIVE_THREADS")
 MAX_WORKERS = 256  # worker processes of one sweep (a Dask cluster brings its own)
 
 
 @contextmanager
 def single_threaded_children():
-    """Children started in the block use one BLAS thread each (N workers on N cores)."""
+    """Children started in the block use one BLAS thread each, and one thread in the exact propagator (N
+    workers on N cores)."""
     old = {k: os.environ.get(k) for k in THREAD_VARS}
     os.environ.update({k: "1" for k in THREAD_VARS})
     try:
