@@ -447,7 +447,15 @@ def test_the_thread_count_comes_from_the_environment_and_sweep_workers_get_one(m
     assert exact.thread_count() == 2
     with single_threaded_children():  # what a sweep's worker processes start with
         assert exact.thread_count() == 1
-    for bad in ("0", "two", "-1", ""):
+    for bad in ("0", "two", "-1", "", "\u00b2"):  # (a superscript two passes str.isdigit, found by a review)
         monkeypatch.setenv("EXUDYN_DRIVE_THREADS", bad)
         with pytest.raises(DriveInputError, match="EXUDYN_DRIVE_THREADS = .*expected a whole number of threads"):
+            exact.thread_count()
+    # refused also by a run of a system below THREADS_MIN_STATE, which does not use the threads
+    with pytest.raises(DriveInputError, match="EXUDYN_DRIVE_THREADS"):
+        propagate_exact(one_dof(), t_end=0.01, h=1e-3)
+    monkeypatch.delenv("EXUDYN_DRIVE_THREADS")
+    for bad in (0, -2, 1.5):
+        monkeypatch.setattr(exact, "THREADS", bad)
+        with pytest.raises(DriveInputError, match="THREADS = .*expected a whole number of threads"):
             exact.thread_count()

@@ -60,8 +60,26 @@ def _damped_rotations(rng, n_blocks: int, scale: float) -> tuple[np.ndarray, np.
 def test_expm_of_damped_rotations_matches_the_closed_form(scale):
     """Up to |X|_1 = 8 without squaring, beyond it with (scale 40: |X|_1 about 60)."""
     X, E = _damped_rotations(np.random.default_rng(3), 20, scale)
-    got = expm(X)
-    assert np.abs(got - E).max() <= 1e-13 * max(1.0, np.abs(E).max())
+    assert np.abs(expm(X) - E).max() <= 1e-13 * np.abs(E).max()
+
+
+@pytest.mark.parametrize("case", ["-8 I", "cluster near -8", "Jordan block at -7", "-100 I"])
+def test_a_norm_from_negative_eigenvalues_keeps_its_relative_accuracy(case):
+    """A Taylor polynomial of a matrix whose norm comes from negative eigenvalues cancels: without the trace shift
+    exp(-8 I) was 9e-11 off, a symmetric cluster near -8 4e-10, the Jordan block 5e-12 (found by a review). Closed
+    forms: e^l I; Q diag(e^l) Q^T; e^l [[1, 1], [0, 1]]."""
+    rng = np.random.default_rng(0)
+    if case == "-8 I":
+        X, E = -8.0 * np.eye(3), np.exp(-8.0) * np.eye(3)
+    elif case == "-100 I":
+        X, E = -100.0 * np.eye(3), np.exp(-100.0) * np.eye(3)
+    elif case == "cluster near -8":
+        Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+        lam = -8.0 + rng.uniform(-0.2, 0.0, 6)
+        X, E = Q @ np.diag(lam) @ Q.T, Q @ np.diag(np.exp(lam)) @ Q.T
+    else:
+        X, E = np.array([[-7.0, 1.0], [0.0, -7.0]]), np.exp(-7.0) * np.array([[1.0, 1.0], [0.0, 1.0]])
+    assert np.abs(expm(X) - E).max() <= 1e-14 * np.abs(E).max()
 
 
 def test_expm_agrees_with_scipy_on_the_drive_regime_matrices(model):

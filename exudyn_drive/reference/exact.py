@@ -104,9 +104,12 @@ def _blas_limit():
 def thread_count() -> int:
     """THREADS, or EXUDYN_DRIVE_THREADS from the environment (default 2)."""
     if THREADS is not None:
+        if not (isinstance(THREADS, int) and THREADS >= 1):
+            raise DriveInputError(f"reference.exact.THREADS = {THREADS!r}: expected a whole number of threads, at "
+                                  "least 1, or None (from the environment)")
         return THREADS
     value = os.environ.get("EXUDYN_DRIVE_THREADS", "2")
-    if not (value.strip().isdigit() and int(value) >= 1):
+    if not (value.strip().isdecimal() and value.strip().isascii() and int(value) >= 1):
         raise DriveInputError(f"EXUDYN_DRIVE_THREADS = {value!r}: expected a whole number of threads, at least 1")
     return int(value)
 
@@ -115,7 +118,8 @@ def _in_threads(tasks: list, N: int) -> None:
     """Run the calls (function, *args) at once in `thread_count` threads, each in a copy of the caller's context
     (numpy's error state included: a caller's np.errstate holds there too); one after the other for one thread
     or a system of fewer than THREADS_MIN_STATE states N."""
-    threads = thread_count() if N >= THREADS_MIN_STATE else 1
+    threads = thread_count()  # (also checked where it is not used: a bad value is refused on every system)
+    threads = threads if N >= THREADS_MIN_STATE else 1
     if threads > 1 and len(tasks) > 1:
         with ThreadPoolExecutor(max_workers=min(threads, len(tasks))) as pool:
             for future in [pool.submit(contextvars.copy_context().run, *task) for task in tasks]:

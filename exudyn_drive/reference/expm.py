@@ -6,7 +6,8 @@ theta_m is the backward-error bound of Al-Mohy and Higham (SIAM J. Sci. Comput. 
 sec. 3): for |X|_1 <= theta_m, T_m(X) = expm(X + E) with |E|_1 <= 2^-53 |X|_1,
 from the power series of log(exp(-x) T_m(x)) (`backward_error_theta` computes it; a test
 recomputes the table). The fewest squarings come first, then the fewest products: up to
-|X|_1 = theta_48 = 8.02 no squaring at all (the exact propagator's base level has |X|_1 <= 8).
+|X|_1 = theta_48 = 8.02 no squaring at all (the exact propagator's base level has |X|_1 <= 8). The
+trace shift comes before (`expm`).
 
 Why squarings first: measured on the full drive's regime matrices (|X|_1 = 6.08), against the
 exponential in extended precision rounded to double, the event times of the 0.2 s backlash run
@@ -71,15 +72,32 @@ def taylor(X: np.ndarray, m: int, q: int) -> np.ndarray:
 
 
 def expm(X: np.ndarray) -> np.ndarray:
-    """exp(X) of a square real matrix (scaling and squaring of a Taylor polynomial, see the module)."""
+    """exp(X) of a square real matrix (scaling and squaring of a Taylor polynomial, see the module).
+
+    First the trace shift (Al-Mohy and Higham 2011, sect. 3.1): exp(X) = e^mu exp(X - mu I), mu = trace(X) / n,
+    when it lowers the norm. Without it a Taylor polynomial of a matrix whose norm comes from negative
+    eigenvalues cancels: exp(-8 I) came out 9e-11 off (relative), a cluster of eigenvalues near -8 4e-10."""
     X = np.asarray(X, dtype=float)
-    norm = float(np.abs(X).sum(axis=0).max()) if X.size else 0.0
+    n = X.shape[0]
+
+    def one_norm(Y: np.ndarray) -> float:
+        return float(np.abs(Y).sum(axis=0).max()) if Y.size else 0.0
+
+    norm = one_norm(X)
     if not np.isfinite(norm):
         raise ValueError("expm: the matrix has entries that are not finite")
+    mu = float(np.trace(X)) / n if n else 0.0
+    factor = 1.0
+    if mu:
+        shifted = X - mu * np.eye(n)
+        if one_norm(shifted) < norm:
+            X, norm, factor = shifted, one_norm(shifted), float(np.exp(mu))
     m, q, s = choose_degree(norm)
     E = taylor(X / 2.0**s, m, q)
     for _ in range(s):
         E = E @ E
+    if factor != 1.0:
+        E *= factor
     return E
 
 
