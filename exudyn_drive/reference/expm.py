@@ -29,8 +29,9 @@ from math import ceil, factorial, log2
 import numpy as np
 
 # (degree m, block q, theta_m): theta_m from `backward_error_theta(m)`; where the published tables list the degree
-# (Higham and Al-Mohy, Acta Numerica 19 (2010) 159, Table A.3; Al-Mohy and Higham 2011, Table 3.1), they print
-# the same to their three digits (0.300, 0.781, 1.44, 2.43, 3.54 at m = 12, 16, 20, 25, 30; 16: 0.7803 here)
+# (Higham and Al-Mohy, Acta Numerica 19 (2010) 159, Table A.3; Al-Mohy and Higham 2011, Table 3.1) they agree
+# to the digits printed there (0.300, 1.44, 2.43, 3.54 at m = 12, 20, 25, 30), except m = 16: 0.7803 here,
+# 0.781 there (0.09 %, on the safe side)
 TAYLOR_DEGREES = ((12, 3, 0.299615891381158), (16, 4, 0.7802874256626574), (20, 5, 1.4382525968043367),
                   (25, 5, 2.428582524442826), (30, 6, 3.539666348743689), (36, 6, 4.972915626191981),
                   (42, 6, 6.4756827360799845), (48, 6, 8.02359472893998))
