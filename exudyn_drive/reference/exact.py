@@ -51,11 +51,12 @@ import scipy.linalg as sl
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, MeshEvent
 from ..errors import DriveInputError
 from .. import cache
+from .expm import column_norm
 from .hermite import HERMITE_SAMPLES_PY, marked, regime_scalar
 from .leaf import LeafSolver
 from .system import PiecewiseLinearSystem
 from .trajectory import Trajectory
-from .transition import Flow, base_level, beta_table, column_norm, taylor_terms
+from .transition import Flow, base_level, beta_table, taylor_terms
 
 MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s (levels below the output step)
 # The event grid's step (by default) is at most DEFAULT_EVENT_STEP, the output step of a default run, on which

@@ -37,6 +37,11 @@ TAYLOR_DEGREES = ((12, 3, 0.299615891381158), (16, 4, 0.7802874256626574), (20, 
                   (42, 6, 6.4756827360799845), (48, 6, 8.02359472893998))
 
 
+def column_norm(A: np.ndarray) -> float:
+    """|A|_1, the largest column sum of absolute values (0 for an empty matrix)."""
+    return float(np.abs(A).sum(axis=0).max()) if A.size else 0.0
+
+
 def products(m: int, q: int) -> int:
     """Matrix products of the Paterson-Stockmeyer evaluation of degree m in blocks of q (q divides m)."""
     return q - 1 + m // q - 1
@@ -46,7 +51,7 @@ def choose_degree(norm: float) -> tuple[int, int, int]:
     """(m, q, s) for |X|_1 = norm: the fewest squarings s, then the fewest products."""
     best = None
     for m, q, theta in TAYLOR_DEGREES:
-        s = max(0, ceil(log2(norm / theta))) if norm > theta else 0
+        s = ceil(log2(norm / theta)) if norm > theta else 0
         cost = (s, products(m, q))
         if best is None or cost < best[0]:
             best = (cost, (m, q, s))
@@ -80,19 +85,16 @@ def expm(X: np.ndarray) -> np.ndarray:
     eigenvalues cancels: exp(-8 I) came out 9e-11 off (relative), a cluster of eigenvalues near -8 4e-10."""
     X = np.asarray(X, dtype=float)
     n = X.shape[0]
-
-    def one_norm(Y: np.ndarray) -> float:
-        return float(np.abs(Y).sum(axis=0).max()) if Y.size else 0.0
-
-    norm = one_norm(X)
+    norm = column_norm(X)
     if not np.isfinite(norm):
         raise ValueError("expm: the matrix has entries that are not finite")
     mu = float(np.trace(X)) / n if n else 0.0
     factor = 1.0
     if mu:
         shifted = X - mu * np.eye(n)
-        if one_norm(shifted) < norm:
-            X, norm, factor = shifted, one_norm(shifted), float(np.exp(mu))
+        norm_shifted = column_norm(shifted)
+        if norm_shifted < norm:
+            X, norm, factor = shifted, norm_shifted, float(np.exp(mu))
     m, q, s = choose_degree(norm)
     E = taylor(X / 2.0**s, m, q)
     for _ in range(s):

@@ -24,10 +24,6 @@ LEAF_NORM = 8.0  # |A tau|_1 of the base level: its Taylor series lose about two
 TAYLOR_TOL = 1e-18  # the Taylor data end where (|A tau|_1)^k / k! falls below this
 
 
-def column_norm(A: np.ndarray) -> float:
-    return float(np.abs(A).sum(axis=0).max())
-
-
 def base_level(norm: float, h: float) -> int:
     """The first dyadic level L >= 0 with norm h / 2^L <= LEAF_NORM."""
     level = max(0, int(np.ceil(np.log2(max(norm * h / LEAF_NORM, 1.0)))))
