@@ -379,6 +379,24 @@ def test_switch_inside_a_base_interval_equals_two_matrix_exponentials():
             assert abs(d_got - d_expect) < 1e-13 * np.abs(p.ell @ Ze) + 1e-25
 
 
+@pytest.mark.parametrize("modes", [None, 120], ids=["full (sparse products)", "m = 120 (dense)"])
+def test_the_energy_terms_equal_the_quadratic_forms(model, modes):
+    """`energy_terms` (the energy check's E, P_in, P_d; CSR products for the sparse full matrices) against
+    the quadratic forms written out with dense matrices (the test's own einsum)."""
+    s = build_system(model, "backlash", modes)
+    tr = propagate_exact(s, 0.02, 1e-4)
+    E, P_in, P_d = s.energy_terms(tr.t, tr.y, tr.yd)
+    y, v = tr.y, tr.yd
+    d = s.c @ y
+    k, u = s.k_G, s.u_G
+    E_ref = 0.5 * np.einsum("it,ij,jt->t", v, s.M, v) + 0.5 * np.einsum("it,ij,jt->t", y, s.K, y) + \
+        np.where(d >= 0, 0.0, np.where(d >= -u, -0.5 * k * d**2, -0.5 * k * u**2 + k * u * (d + u)))
+    np.testing.assert_allclose(E, E_ref, rtol=1e-12, atol=1e-12 * np.abs(E_ref).max())
+    np.testing.assert_allclose(P_in, np.einsum("it,it->t", s.rhs_load(tr.t), v), rtol=1e-10,
+                               atol=1e-12 * np.abs(P_in).max())
+    np.testing.assert_allclose(P_d, np.einsum("it,ij,jt->t", v, s.B, v), rtol=1e-10, atol=1e-12 * np.abs(P_d).max())
+
+
 @pytest.mark.parametrize("h", [1e-4, 1e-5], ids=["10 kHz", "100 kHz"])
 def test_threads_give_the_run_of_one_thread_bit_for_bit(model, monkeypatch, h):
     """The regime flows built at once in two threads, and the fill's second pass in two halves: each thread computes

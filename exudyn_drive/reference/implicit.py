@@ -22,24 +22,11 @@ from ..analysis.divergence import EnergyMonitor, growth_message
 from ..drive.gear import CONTACT, GAP, mesh_correction, mesh_correction_potential, mesh_regime
 from ..drive.ops import SCALAR
 from ..errors import DriveInputError
-from .system import PiecewiseLinearSystem
+from .system import PiecewiseLinearSystem, matvec_operator
 from .trajectory import MeshEvent, Trajectory
 
 METHODS = ("newmark", "hht")
 ENERGY_CHUNK = 64  # output samples between two checks of the energy criterion
-
-# Above this fill the matrices are kept dense for the per-step products (measured: CSR products of
-# the 187-DOF drive matrices, ~3 % non-zero, take ~3 us against ~7 us dense).
-_SPARSE_DENSITY = 0.25
-
-
-def _matvec_operator(A: np.ndarray):
-    """A (dense or CSR, whichever is cheaper to multiply) for the per-step products."""
-    A = np.asarray(A, dtype=float)
-    if A.size >= 400 and np.count_nonzero(A) <= _SPARSE_DENSITY * A.size:
-        return scipy.sparse.csr_matrix(A)
-    return A
-
 
 def _torque_samples(torque, t: np.ndarray) -> np.ndarray:
     """M(t_k) at all step times (vectorised if the torque allows it)."""
@@ -199,9 +186,9 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
         return dgetrs(lu, piv, rhs)[0]
 
     # [K  B  f_c  s] @ [y_pred; v_pred; -1; -M(t_{n+1})] = K y_pred + B v_pred - f(t_{n+1}) in one product
-    KBf = _matvec_operator(np.hstack([K, B, f_const[:, None], shape[:, None]]))
-    Mop = _matvec_operator(M)
-    Kop, Bop = _matvec_operator(K), _matvec_operator(B)
+    KBf = matvec_operator(np.hstack([K, B, f_const[:, None], shape[:, None]]))
+    Mop = matvec_operator(M)
+    Kop, Bop = matvec_operator(K), matvec_operator(B)
     yv = np.empty(2 * n + 2)
     yv[2 * n] = -1.0
 

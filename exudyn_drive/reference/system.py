@@ -12,8 +12,10 @@ coordinates of eq. (36) and every matrix is projected with the basis V.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+import scipy.sparse
 
 from ..drive.excitation import ShortCircuitTorque
 from ..drive.gear import BACK_FLANK, CONTACT, GAP, mesh_correction, mesh_correction_affine, mesh_correction_potential
@@ -22,6 +24,24 @@ from ..errors import DriveInputError
 from .hermite import regime_scalar
 
 MESH_MODELS = ("backlash", "linear")
+# Above this fill a matrix is kept dense for products (measured: CSR products of the 187-DOF drive matrices,
+# ~3 % non-zero, take ~3 us against ~7 us dense per step, and 2 against 6 ms on the 2001 samples of a run)
+SPARSE_DENSITY = 0.25
+
+
+def matvec_operator(A: np.ndarray):
+    """A (dense or CSR, whichever is cheaper to multiply)."""
+    A = np.asarray(A, dtype=float)
+    if A.size >= 400 and np.count_nonzero(A) <= SPARSE_DENSITY * A.size:
+        return scipy.sparse.csr_matrix(A)
+    return A
+
+
+def _per_sample(A, x: np.ndarray) -> np.ndarray:
+    """x_t^T A x_t for the columns x_t of x (n, nt); A dense or CSR."""
+    if scipy.sparse.issparse(A):
+        x = np.ascontiguousarray(x)  # (a CSR product with a strided view copies it anyway, slower)
+    return np.einsum("it,it->t", x, A @ x)
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,14 +119,19 @@ class PiecewiseLinearSystem:
         """(E, P_in, P_d) at the samples: mechanical energy 1/2 y'^T M y' + 1/2 y^T K y + U(delta) (U the
         potential of Delta F), power of the loads (f_c + s M(t)) . y', power of the damping y'^T B y'
         (creep included: B holds it). For `analysis.divergence`."""
+        M, B, K = self._operators
         with np.errstate(over="ignore", invalid="ignore"):
-            E = 0.5 * np.einsum("it,it->t", yd, self.M @ yd) + 0.5 * np.einsum("it,it->t", y, self.K @ y)
+            E = 0.5 * _per_sample(M, yd) + 0.5 * _per_sample(K, y)
             if self.backlash:
                 E = E + mesh_correction_potential(self.c @ y, self.k_G, self.u_G)
-            load = self.f_const[:, None] + np.multiply.outer(self.load_shape, np.asarray(self.torque(t), dtype=float))
-            P_in = np.einsum("it,it->t", load, yd)
-            P_d = np.einsum("it,it->t", yd, self.B @ yd)
+            P_in = self.f_const @ yd + np.asarray(self.torque(t), dtype=float) * (self.load_shape @ yd)
+            P_d = _per_sample(B, yd)
         return E, P_in, P_d
+
+    @cached_property
+    def _operators(self) -> tuple:
+        """M, B, K for the products of `energy_terms` (`matvec_operator`)."""
+        return tuple(matvec_operator(A) for A in (self.M, self.B, self.K))
 
     def full(self, y: np.ndarray) -> np.ndarray:
         """Physical coordinates q from the system's coordinates (identity for the full model)."""
