@@ -379,6 +379,71 @@ def test_switch_inside_a_base_interval_equals_two_matrix_exponentials():
             assert abs(d_got - d_expect) < 1e-13 * np.abs(p.ell @ Ze) + 1e-25
 
 
+def _leaf(K=43, u=1e-4):
+    from exudyn_drive.reference.leaf import LeafSolver
+    from exudyn_drive.reference.transition import beta_table
+
+    return LeafSolver(K, beta_table(K), None, None, u, 4, 20)
+
+
+def _taylor_like(rng, K, norm=6.0):
+    """Coefficients of the size of a base interval's Taylor series: norm^k / k! (random signs)."""
+    from math import factorial
+
+    return rng.standard_normal(K) * np.array([norm**k / factorial(k) for k in range(K)]) * 1e-4
+
+
+def test_the_leafs_taylor_shift_is_the_polynomial_re_expanded():
+    """shift(c, a, L): the coefficients b of p(a + L y) in y (the vector form and the matrix form, for an origin
+    near 0), checked by evaluating both sides at points (numpy's polyval on the unshifted p)."""
+    rng = np.random.default_rng(5)
+    leaf = _leaf()
+    for a, L in [(0.0, 1.0), (0.0, 1 / 64), (0.3, 1.0), (0.3, 1 / 64), (-0.02, 1 / 4096), (0.999, 1 / 16),
+                 (1e-9, 1 / 64), (3e-7, 1.0)]:  # the last two: the matrix form (a power of 1 / a out of range)
+        c = _taylor_like(rng, leaf.K)
+        b = leaf.shift(c, a, L)
+        y = np.linspace(0.0, 1.0, 11)
+        expect = np.polynomial.polynomial.polyval(a + L * y, c)
+        got = np.polynomial.polynomial.polyval(y, b)
+        scale = np.polynomial.polynomial.polyval(np.abs(a) + L * y, np.abs(c)).max()
+        assert np.abs(got - expect).max() < 1e-14 * scale, (a, L)
+
+
+@pytest.mark.parametrize("regime", [CONTACT, GAP, BACK_FLANK])
+def test_the_leafs_block_values_and_marks_equal_the_direct_evaluation(regime):
+    """One product of the block's grid matrix (`leaf._grid`) against delta and its rate from the powers of
+    s - origin (`Piece.delta`) and the marks of `hermite.marked` on them, for blocks of 16 and 64 intervals,
+    pieces about 0 and about a point inside the block, and the intervals from i on."""
+    from exudyn_drive.reference.hermite import marked
+    from exudyn_drive.reference.leaf import Piece
+
+    rng = np.random.default_rng(11)
+    u = 1e-4
+    leaf = _leaf(u=u)
+    offset = {CONTACT: 0.0, GAP: -0.5 * u, BACK_FLANK: -1.5 * u}[regime]
+    seen = 0
+    for trial in range(60):
+        n = (16, 64)[trial % 2]
+        length = 2.0 ** -(6 * (trial % 3) + int(np.log2(n)))
+        s0 = length * n * rng.integers(0, 2**(6 * (trial % 3))) if trial % 3 else 0.0
+        origin = 0.0 if trial % 4 < 2 else s0 + rng.uniform(0, n * length)
+        c = _taylor_like(rng, leaf.K)
+        c[0] += offset  # delta near the regime: some intervals marked, some not
+        piece = Piece(c, origin, regime)
+        i = int(rng.integers(0, n))
+        d, v, marks = leaf._evaluate(piece, s0, n, length, i)
+        d_ref, v_ref = piece.delta(s0 + np.arange(n + 1) * length)
+        v_ref = v_ref * length
+        x = max(abs(s0 - origin), abs(s0 + n * length - origin))  # the farthest point from the origin
+        scale_d = np.polynomial.polynomial.polyval(x, np.abs(c))
+        scale_v = np.polynomial.polynomial.polyval(x, np.abs(c[1:]) * np.arange(1, leaf.K)) * length
+        # (both sides round like a sum of K terms of that size: about K eps of it)
+        assert np.abs(d - d_ref).max() < 5e-14 * scale_d and np.abs(v - v_ref).max() < 5e-14 * scale_v
+        assert marks == [j for j in np.flatnonzero(marked(regime, d_ref, v_ref, u)) if j >= i]
+        seen += bool(marks)
+    assert 5 < seen < 55  # both outcomes tested
+
+
 @pytest.mark.parametrize("modes", [None, 120], ids=["full (sparse products)", "m = 120 (dense)"])
 def test_the_energy_terms_equal_the_quadratic_forms(model, modes):
     """`energy_terms` (the energy check's E, P_in, P_d; CSR products for the sparse full matrices) against

@@ -15,6 +15,10 @@ into the gap, -1 out of it, and
 with c_j the coefficients of delta_X about s_e and B_k, U_k the flow's Taylor columns. The
 new delta is delta_X + ell^T E, again a polynomial; the state at the interval's end is the old
 regime's expm(A tau) Z_a plus the E(1) of every regime change in the interval.
+
+A block of n intervals [s0, s0 + L] is checked on the polynomial about s0 in y = (s - s0) / L,
+whose coefficients are L^k times the Taylor shift of the piece's to s0: delta, its rate and the
+Hermite samples of every interval at once are one product with a matrix of n alone (`_grid`).
 """
 from __future__ import annotations
 
@@ -25,7 +29,7 @@ import numpy as np
 
 from ..drive.gear import CONTACT, GAP, MeshEvent
 from .. import cache
-from .hermite import marked
+from .hermite import HERMITE_BASIS, outside
 
 
 def _tables(K: int) -> tuple[np.ndarray, ...]:
@@ -33,8 +37,8 @@ def _tables(K: int) -> tuple[np.ndarray, ...]:
     i = np.arange(K)
     binom = np.array([[comb(int(a), int(b)) if a >= b else 0 for a in i] for b in i], dtype=float)
     shift_pow = np.maximum(i[None, :] - i[:, None], 0)  # exponent i - j of the Taylor shift
-    conv_pow = i[:, None] + i[None, :] + 1  # exponent k + j + 1 of the gap-spring term
-    out = (binom, shift_pow, conv_pow, conv_pow.ravel())
+    conv_index = (i[:, None] + i[None, :] + 1).ravel()  # exponent k + j + 1 of the gap-spring term
+    out = (binom, shift_pow, conv_index)
     for a in out:
         a.setflags(write=False)
     return out
@@ -45,12 +49,29 @@ class Piece:
 
     def __init__(self, coeffs: np.ndarray, origin: float, regime: int):
         self.c, self.origin, self.regime = coeffs, float(origin), regime
-        self.dc = coeffs[1:] * np.arange(1, coeffs.size)
 
     def delta(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """delta and its rate per unit s at the points s."""
+        """delta and its rate per unit s at the points s (directly, from the powers of s - origin)."""
         X = np.vander(s - self.origin, self.c.size, increasing=True)
-        return X @ self.c, X[:, :-1] @ self.dc
+        return X @ self.c, X[:, :-1] @ (self.c[1:] * np.arange(1, self.c.size))
+
+
+def _grid(n: int, K: int) -> np.ndarray:
+    """(2 (n + 1) + 8 n, K), rows of the coefficients of a polynomial in y in [0, 1]: delta at y_j = j / n
+    (j = 0..n), its rate per interval (1 / n per unit y) there, then for each interval j delta at its end and the
+    7 Hermite samples from its ends' values and rates (`hermite.HERMITE_BASIS`; rows 2 (n + 1) + 8 j ...), the
+    values `hermite.marked` tests (read-only)."""
+    P = np.vander(np.arange(n + 1) / n, K, increasing=True)  # y_j^k
+    D = np.zeros_like(P)
+    D[:, 1:] = P[:, :-1] * (np.arange(1, K) / n)  # k y_j^(k-1) / n
+    H = HERMITE_BASIS
+    tested = np.empty((n, 8, K))
+    tested[:, 0] = P[1:]
+    tested[:, 1:] = (H[None, :, 0, None] * P[:-1, None] + H[None, :, 1, None] * D[:-1, None]
+                     + H[None, :, 2, None] * P[1:, None] + H[None, :, 3, None] * D[1:, None])
+    out = np.vstack([P, D, tested.reshape(8 * n, K)])
+    out.setflags(write=False)
+    return out
 
 
 class LeafSolver:
@@ -67,12 +88,22 @@ class LeafSolver:
                  base: int, max_level: int):
         self.K, self.beta, self.check, self.hermite_root = K, beta, check, hermite_root
         self.u_G, self.base, self.max_level = u_G, base, max_level
-        self.binom, self.shift_pow, self.conv_pow, self.conv_index = cache.cached(
+        self.binom, self.shift_pow, self.conv_index = cache.cached(
             "leaf_tables", cache.digest(K), lambda: _tables(K))
+        self.powers = np.arange(K, dtype=float)  # (float exponents: the same powers, half the time of integers)
+        self.grids: dict[int, np.ndarray] = {}
 
-    def shift(self, c: np.ndarray, a: float) -> np.ndarray:
-        """Coefficients about x = a of the polynomial with coefficients c about 0."""
-        return (self.binom * (a ** np.arange(self.K))[self.shift_pow]) @ c
+    def shift(self, c: np.ndarray, a: float, scale: float = 1.0) -> np.ndarray:
+        """scale^k times the coefficients about x = a of the polynomial with coefficients c about 0.
+
+        As (scale / a)^k sum_i binom(i, k) a^i c_i (vectors only) where the powers stay in range, else with the
+        matrix of binom(i, k) a^(i - k)."""
+        p = self.powers
+        if a == 0.0:
+            return c if scale == 1.0 else scale**p * c
+        if 1e-6 * abs(scale) <= abs(a) <= 1e6 * abs(scale) and abs(a) >= 1e-6:
+            return (scale / a) ** p * (self.binom @ (a**p * c))
+        return scale**p * ((self.binom * (a**p)[self.shift_pow]) @ c)
 
     def solve(self, flows: Callable, b_of: Callable, Z_a: np.ndarray, Z_end_old: np.ndarray, r: int,
               t0: float, tau: float, events: list) -> tuple[np.ndarray, int]:
@@ -86,6 +117,29 @@ class LeafSolver:
         self._block(0, 0.0)
         return Z_end_old + self.corr, self.piece.regime
 
+    def _evaluate(self, piece: Piece, s0: float, n: int, length: float, i: int
+                  ) -> tuple[np.ndarray, np.ndarray, list]:
+        """delta and its rate times ``length`` at s0 + j length (j = 0..n), and the marked ones of the intervals
+        i..n-1 (`hermite.marked`: delta at the end or a Hermite sample outside the piece's regime)."""
+        G = self.grids.get(n)
+        if G is None:
+            G = self.grids[n] = cache.cached("leaf_grid", cache.digest(n, self.K), lambda: _grid(n, self.K))
+        out = G @ self.shift(piece.c, s0 - piece.origin, n * length)
+        tested = out[2 * n + 2 + 8 * i:]
+        r, u = piece.regime, self.u_G
+        # all of them inside the regime (a NaN makes the minimum and the maximum NaN, and the test fail)
+        if r == CONTACT:
+            inside = tested.min() >= 0.0
+        elif r == GAP:
+            inside = tested.max() < 0.0 and tested.min() >= -u
+        else:
+            hi = tested.max()
+            inside = hi < -u and hi < 0.0
+        if inside:  # nothing marked (most evaluations after a regime change)
+            return out[:n + 1], out[n + 1:2 * n + 2], []
+        bad = outside(r, tested.reshape(n - i, 8), u).any(axis=1)
+        return out[:n + 1], out[n + 1:2 * n + 2], (np.flatnonzero(bad) + i).tolist()
+
     def _block(self, level: int, s0: float) -> None:
         """Check the 2^q intervals of relative level level + q in [s0, s0 + 2^-level]; refine the marked ones."""
         rest = self.max_level - self.base - level
@@ -93,22 +147,19 @@ class LeafSolver:
         # at h / 2^MAX_LEVEL or finer (stiff or heavily damped data: the base interval is the finest level)
         q = -(-rest // -(-rest // self.CHUNK)) if rest > 0 else 0
         n, length = 2**q, 2.0 ** -(level + q)
-        i, marked, piece = 0, None, None
+        i, marked, piece = 0, [], None
         while i < n:
-            if self.piece is not piece:  # (re)evaluate from interval i on with the current regime
+            if self.piece is not piece:  # (re)evaluate with the current regime (the intervals from i on count)
                 piece = self.piece
-                s = s0 + np.arange(i, n + 1) * length
-                d, v = piece.delta(s)
-                v = v * length
-                marked = [i + j for j in self._marked(piece.regime, d, v)]
-                offset = i
-            marked = [j for j in marked if j >= i]
+                d, v, marked = self._evaluate(piece, s0, n, length, i)
+            else:
+                marked = [j for j in marked if j >= i]
             if not marked:
                 return
             j = marked[0]
             if q == rest:  # the finest level
-                r0, jj = piece.regime, j - offset
-                d0, v0, d1, v1 = float(d[jj]), float(v[jj]), float(d[jj + 1]), float(v[jj + 1])
+                r0 = piece.regime
+                d0, v0, d1, v1 = float(d[j]), float(v[j]), float(d[j + 1]), float(v[j + 1])
                 r1 = self.check(r0, d0, v0, d1, v1)[1]
                 if r1 != r0:  # else a crossing and return inside h / 2^MAX_LEVEL: a graze, below resolution
                     thr = 0.0 if GAP in (r0, r1) and CONTACT in (r0, r1) else -self.u_G
@@ -119,10 +170,6 @@ class LeafSolver:
                 self._block(level + q, s0 + j * length)
             i = j + 1
 
-    def _marked(self, r: int, d: np.ndarray, v: np.ndarray) -> list[int]:
-
-        return np.flatnonzero(marked(r, d, v, self.u_G)).tolist()
-
     def _switch(self, s_e: float, r1: int) -> None:
         """Continue with regime r1 from s_e: the new delta polynomial and the correction E(1) of the state."""
         piece = self.piece
@@ -132,14 +179,15 @@ class LeafSolver:
         sigma = 0.0 if F0 is F1 else (1.0 if r1 == GAP else -1.0)
         db = float(self.b_of(r1) - self.b_of(r0))
         new = c.copy()
-        x1 = 1.0 - s_e
-        pw = x1 ** np.arange(2 * self.K + 1)
+        K = self.K
+        pw = (1.0 - s_e) ** self.powers  # x^k at the interval's end, x = 1 - s_e
         if db:
             new += db * F1.ell_B
-            self.corr += db * (F1.B.T @ pw[:self.K])
+            self.corr += db * (F1.B.T @ pw)
         if sigma:
-            beta_c = self.beta * c[None, :]
-            new += sigma * np.bincount(self.conv_index, weights=(F1.ell_U[:, None] * beta_c).ravel(),
-                                       minlength=2 * self.K + 1)[:self.K]
-            self.corr += sigma * (F1.U.T @ (beta_c * pw[self.conv_pow]).sum(axis=1))
+            # the coefficient of x^m: sum over k + j + 1 = m of ell^T U_k B(k + 1, j + 1) c_j
+            new += sigma * np.bincount(self.conv_index, weights=((F1.ell_U[:, None] * self.beta) * c[None, :]).ravel(),
+                                       minlength=2 * K + 1)[:K]
+            # E(1): sum_k U_k x^(k + 1) sum_j B(k + 1, j + 1) c_j x^j
+            self.corr += sigma * (F1.U.T @ (pw * (1.0 - s_e) * (self.beta @ (c * pw))))
         self.piece = Piece(new, s_e, r1)
