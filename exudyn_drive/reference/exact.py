@@ -81,10 +81,11 @@ BLAS_THREADS: int | None = 1
 # halves; their products release the interpreter lock and take one BLAS thread each. THREADS = None: the
 # environment's EXUDYN_DRIVE_THREADS, else 2 (a sweep's worker processes, one per core, get 1:
 # `studies.executors.single_threaded_children`); 1: one after the other. Only for systems of at least
-# THREADS_MIN_STATE states: the condensed m = 80 (164 states) took 0.087 instead of 0.083 s per sweep case in
-# two threads, m = 120 (244) the same, the full drive (378) 0.13 instead of 0.20 s for its two flows.
+# THREADS_MIN_STATE states; measured, the matrix stage of a single run (median of 9, interleaved): the full drive
+# (378 states) 0.13 instead of 0.20 s, the condensed m = 120 (244) 0.046 instead of 0.067 s, m = 80 (164) 0.024
+# instead of 0.030 s, but m = 60 (124) 0.016 instead of 0.013 s and m = 40 (84) 0.0095 instead of 0.0062 s.
 THREADS: int | None = None
-THREADS_MIN_STATE = 300
+THREADS_MIN_STATE = 150
 STACK = 3  # output steps after a state that the fill forms in one product (`_step_stack`)
 _controller = None
 
@@ -537,9 +538,9 @@ class ExactPropagator:
         """All output states (nt, N) in the coordinates [y, y', z, 1, b]: each window's start from its modal
         state, then products with the physical step matrices and the states of every window at once. With an
         event grid of g > 1 output steps: first the event-grid points of every window (expm(A g h_out)), then
-        the output points after each of them (`_spread`), both as products over all windows. The second pass,
-        most of the work, in halves that write disjoint rows, in threads (`_in_threads`; the first pass in
-        threads was slower: its products are short)."""
+        the output points after each of them (`_spread`), both as products over all windows. The pass that does
+        most of the work (the second, or the first when the output step is the grid's) runs in halves that write
+        disjoint rows, in threads (`_in_threads`; at 10 kHz 0.027 against 0.035 s, median of 9)."""
         out = np.empty((nt, self.N))
         out[np.array([w[0] for w in windows])] = self._to_physical(np.array([w[3] for w in windows]))
         g = 2**self.fine
@@ -547,18 +548,22 @@ class ExactPropagator:
         for k0, count, r, _ in windows:
             if count > 1:
                 groups.setdefault(FLOW_OF[r], []).append((k0, count))
-        second = []
+        first, second = [], []
         for key, group in groups.items():
             k0s, counts = np.array([w[0] for w in group]), np.array([w[1] for w in group])
             coarse = (counts - 1) // g + 1  # event-grid points of each window (its start included)
-            self._chain(out, k0s, coarse, g, self._physical_step(key, 0).T)
-            if g > 1:
+            if g == 1:  # two halves, every other window by length (about equal work)
+                order = np.argsort(-coarse, kind="stable")
+                first += [(self._chain, out, k0s[half], coarse[half], g, self._physical_step(key, 0).T)
+                          for half in (order[0::2], order[1::2])]
+            else:
+                self._chain(out, k0s, coarse, g, self._physical_step(key, 0).T)
                 points = np.repeat(k0s, coarse) + g * (np.arange(coarse.sum()) - np.repeat(np.cumsum(coarse) - coarse, coarse))
                 after = np.minimum(g, np.repeat(k0s + counts, coarse) - points)  # the point and its output points after it
                 half = points.size // 2
                 second += [(self._spread, out, points[:half], after[:half], key),
                            (self._spread, out, points[half:], after[half:], key)]
-        _in_threads(second, self.N)
+        _in_threads(first + second, self.N)  # (one of them is empty)
         return out
 
     def _stop_in_output(self, out: np.ndarray, message: str) -> tuple[np.ndarray, str]:
