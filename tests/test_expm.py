@@ -101,3 +101,52 @@ def test_expm_refuses_a_matrix_that_is_not_finite():
     X[1, 2] = np.nan
     with pytest.raises(ValueError, match="not finite"):
         expm(X)
+
+
+def _modal_like(rng, n):
+    """A matrix with the regime matrices' zero pattern (`transition.ModalPattern`): [0, diag, 0] on top, a dense
+    middle, the generator block and zero rows at the bottom."""
+    N = 2 * n + 4
+    X = np.zeros((N, N))
+    X[:n, n:2 * n] = np.diag(rng.uniform(0.5, 2.0, n))
+    X[n:2 * n] = rng.standard_normal((n, N))
+    X[2 * n:2 * n + 2, 2 * n:2 * n + 2] = [[-0.1, 1.3], [-1.3, -0.1]]
+    return X
+
+
+def test_the_modal_patterns_product_is_the_full_product():
+    """`ModalPattern.times` (the zero blocks skipped) against numpy's full product; `holds` refuses a matrix
+    with an entry where the pattern has a zero."""
+    from exudyn_drive.reference.transition import ModalPattern
+
+    rng = np.random.default_rng(2)
+    n = 7
+    X, Y = _modal_like(rng, n), rng.standard_normal((2 * n + 4, 2 * n + 4))
+    pattern = ModalPattern(n)
+    out = np.empty_like(Y)
+    pattern.times(Y, X, out)
+    np.testing.assert_allclose(out, Y @ X, rtol=0, atol=1e-14 * np.abs(Y @ X).max())
+    assert pattern.holds(X)
+    for i, j in [(0, 0), (2, n + 3), (1, 2 * n + 1), (2 * n + 3, 4), (2 * n, n + 1)]:
+        broken = X.copy()
+        broken[i, j] = 1e-30
+        assert not pattern.holds(broken)
+
+
+@pytest.mark.parametrize("shift", [False, True], ids=["as given", "trace-shifted"])
+def test_expm_with_a_structured_product_equals_expm_and_scipy(shift):
+    """expm(X, times_X) (the powers by the pattern's product; with the trace shift and with squarings) against
+    scipy's expm."""
+    from exudyn_drive.reference.transition import ModalPattern
+
+    rng = np.random.default_rng(4)
+    n = 9
+    X = _modal_like(rng, n)
+    if shift:  # a strongly damped middle block: the trace shift lowers the norm
+        X[n:2 * n, n:2 * n] -= 30.0 * np.eye(n)
+    for norm in (2.0, 6.0, 40.0):  # no squaring, none, three
+        Xs = X * (norm / np.abs(X).sum(axis=0).max())
+        pattern = ModalPattern(n)
+        E = sl.expm(Xs)
+        got = expm(Xs, lambda Y, out: pattern.times(Y, Xs, out))
+        assert np.abs(got - E).max() <= 1e-13 * np.abs(E).max(), norm

@@ -276,7 +276,7 @@ class ExactPropagator:
         return self._flows[key]
 
     def _build_flow(self, key: str) -> None:
-        args = (self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K)
+        args = (self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K, self.n)
         self._flow_keys[key] = digest = cache.digest(*args)
         self._flows[key] = cache.cached("flow", digest, lambda: Flow(*args))
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 from math import ceil, factorial, log2
+from typing import Callable
 
 import numpy as np
 
@@ -58,14 +59,18 @@ def choose_degree(norm: float) -> tuple[int, int, int]:
     return best[1]
 
 
-def taylor(X: np.ndarray, m: int, q: int) -> np.ndarray:
+def taylor(X: np.ndarray, m: int, q: int, times_X: Callable | None = None) -> np.ndarray:
     """T_m(X) = sum_k X^k / k!, k <= m, by Paterson-Stockmeyer: Horner in X^q over blocks of q terms,
-    B_i = sum_{j < q} X^j / (i q + j)!, all blocks at once as one product of coefficients and powers."""
+    B_i = sum_{j < q} X^j / (i q + j)!, all blocks at once as one product of coefficients and powers.
+    times_X(Y, out): out = Y @ X (for the powers), e.g. a product that skips X's zero blocks."""
     n, L = X.shape[0], m // q
     powers = np.empty((q, n, n))  # X^1..X^q
     powers[0] = X
     for j in range(1, q):
-        np.matmul(powers[j - 1], X, out=powers[j])
+        if times_X is None:
+            np.matmul(powers[j - 1], X, out=powers[j])
+        else:
+            times_X(powers[j - 1], powers[j])
     coeff = np.array([[1.0 / factorial(i * q + j) for j in range(1, q)] for i in range(L)])
     blocks = (coeff @ powers[:q - 1].reshape(q - 1, n * n)).reshape(L, n, n)
     for i in range(L):
@@ -77,12 +82,14 @@ def taylor(X: np.ndarray, m: int, q: int) -> np.ndarray:
     return R
 
 
-def expm(X: np.ndarray) -> np.ndarray:
+def expm(X: np.ndarray, times_X: Callable | None = None) -> np.ndarray:
     """exp(X) of a square real matrix (scaling and squaring of a Taylor polynomial, see the module).
 
     First the trace shift (Al-Mohy and Higham 2011, sect. 3.1): exp(X) = e^mu exp(X - mu I), mu = trace(X) / n,
     when it lowers the norm. Without it a Taylor polynomial of a matrix whose norm comes from negative
-    eigenvalues cancels: exp(-8 I) came out 9e-11 off (relative), a cluster of eigenvalues near -8 4e-10."""
+    eigenvalues cancels: exp(-8 I) came out 9e-11 off (relative), a cluster of eigenvalues near -8 4e-10.
+    times_X(Y, out): out = Y @ X, a product that knows X's structure (`transition.ModalPattern`), used for the
+    powers of the Taylor polynomial (with the shift and the scaling applied to its result)."""
     X = np.asarray(X, dtype=float)
     n = X.shape[0]
     norm = column_norm(X)
@@ -96,7 +103,17 @@ def expm(X: np.ndarray) -> np.ndarray:
         if norm_shifted < norm:
             X, norm, factor = shifted, norm_shifted, float(np.exp(mu))
     m, q, s = choose_degree(norm)
-    E = taylor(X / 2.0**s, m, q)
+    product = None
+    if times_X is not None:
+        shift, scale = (mu if factor != 1.0 else 0.0), 2.0**-s
+
+        def product(Y: np.ndarray, out: np.ndarray) -> None:  # Y @ (X - shift I) / 2^s
+            times_X(Y, out)
+            if shift:
+                out -= shift * Y
+            if scale != 1.0:
+                out *= scale
+    E = taylor(X / 2.0**s, m, q, product)
     for _ in range(s):
         E = E @ E
     if factor != 1.0:

@@ -38,9 +38,8 @@ def matvec_operator(A: np.ndarray):
 
 
 def _per_sample(A, x: np.ndarray) -> np.ndarray:
-    """x_t^T A x_t for the columns x_t of x (n, nt); A dense or CSR."""
-    if scipy.sparse.issparse(A):
-        x = np.ascontiguousarray(x)  # (a CSR product with a strided view copies it anyway, slower)
+    """x_t^T A x_t for the columns x_t of x (n, nt); A dense or CSR (x contiguous then: a CSR product with a
+    strided view copies it, slower)."""
     return np.einsum("it,it->t", x, A @ x)
 
 
@@ -120,6 +119,8 @@ class PiecewiseLinearSystem:
         potential of Delta F), power of the loads (f_c + s M(t)) . y', power of the damping y'^T B y'
         (creep included: B holds it). For `analysis.divergence`."""
         M, B, K = self._operators
+        if any(scipy.sparse.issparse(A) for A in (M, B, K)):
+            y, yd = np.ascontiguousarray(y), np.ascontiguousarray(yd)
         with np.errstate(over="ignore", invalid="ignore"):
             E = 0.5 * _per_sample(M, yd) + 0.5 * _per_sample(K, y)
             if self.backlash:

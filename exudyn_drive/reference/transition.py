@@ -14,6 +14,7 @@ b; A's last column is the back-flank load -k_G u_G V^T c, so one matrix serves c
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from math import lgamma
 
 import numpy as np
@@ -22,6 +23,29 @@ from .expm import expm
 
 LEAF_NORM = 8.0  # |A tau|_1 of the base level: its Taylor series lose about two digits to cancellation
 TAYLOR_TOL = 1e-18  # the Taylor data end where (|A tau|_1)^k / k! falls below this
+
+
+@dataclass(frozen=True)
+class ModalPattern:
+    """The zero pattern of the regime matrices in the state [S x, x', z1, z2, 1, b] (n modes): the first n rows
+    are [0, diag(S), 0] (x' = S^-1 (S x)'), and the last four rows, of the generator and the constants, have
+    no entries in the first 2 n columns. Products that skip the zero blocks: half the work of a full product."""
+
+    n: int
+
+    def holds(self, X: np.ndarray) -> bool:
+        """Whether X has the pattern (exact zeros where it has none)."""
+        n = self.n
+        top = X[:n].copy()
+        top[:, n:2 * n] -= np.diag(np.diag(X[:n, n:2 * n]))
+        return X.shape == (2 * n + 4, 2 * n + 4) and not np.any(top) and not np.any(X[2 * n:, :2 * n])
+
+    def times(self, Y: np.ndarray, X: np.ndarray, out: np.ndarray) -> None:
+        """out = Y @ X (Y dense)."""
+        n = self.n
+        np.matmul(Y[:, n:2 * n], X[n:2 * n], out=out)
+        out[:, n:2 * n] += Y[:, :n] * np.diag(X[:n, n:2 * n])
+        out[:, 2 * n:] += Y[:, 2 * n:] @ X[2 * n:, 2 * n:]
 
 
 def base_level(norm: float, h: float) -> int:
@@ -45,15 +69,19 @@ class Flow:
     """expm(A h / 2^l), cached per level, and the Taylor data of the base level."""
 
     def __init__(self, A: np.ndarray, h: float, level: int, ell: np.ndarray, u: np.ndarray, e_b: np.ndarray,
-                 terms: int):
+                 terms: int, n: int | None = None):
+        """n: the number of modes of A's `ModalPattern`, whose products skip its zero blocks (when A has it)."""
         self.A, self.h, self.base = A, float(h), int(level)
         self.tau = self.h / 2.0**self.base
-        self.levels: dict[int, np.ndarray] = {self.base: expm(A * self.tau)}
+        pattern = ModalPattern(n) if n is not None and ModalPattern(n).holds(A) else None
+        X = A * self.tau
+        self.levels: dict[int, np.ndarray] = {
+            self.base: expm(X, None if pattern is None else (lambda Y, out: pattern.times(Y, X, out)))}
         for lev in range(self.base - 1, -1, -1):
             self.levels[lev] = self.levels[lev + 1] @ self.levels[lev + 1]
         K = terms
         rows, cols = [ell], [np.column_stack([u * self.tau, e_b])]
-        for k in range(1, K):
+        for k in range(1, K):  # (with the pattern's products no faster: vector products, their calls dominate)
             rows.append((rows[-1] @ A) * (self.tau / k))
             cols.append((A @ cols[-1]) * (self.tau / k))
         self.T = np.array(rows)  # (K, N): delta(s) = sum_k (T_k . Z) s^k on the base interval
