@@ -409,11 +409,13 @@ def test_the_leafs_taylor_shift_is_the_polynomial_re_expanded():
         assert np.abs(got - expect).max() < 1e-14 * scale, (a, L)
 
 
+@pytest.mark.parametrize("norm", [6.0, 8.0], ids=["|A tau| 6 (the drive)", "|A tau| 8 (the bound)"])
 @pytest.mark.parametrize("regime", [CONTACT, GAP, BACK_FLANK])
-def test_the_leafs_block_values_and_marks_equal_the_direct_evaluation(regime):
+def test_the_leafs_block_values_and_marks_equal_the_direct_evaluation(regime, norm):
     """One product of the block's grid matrix (`leaf._grid`) against delta and its rate from the powers of
-    s - origin (`Piece.delta`) and the marks of `hermite.marked` on them, for blocks of 16 and 64 intervals,
-    pieces about 0 and about a point inside the block, and the intervals from i on."""
+    s - origin (`Piece.delta`) and the marks of `hermite.marked` on them, for blocks of 16 and 64 intervals at
+    three levels, from interval i on, with the piece's origin at 0 or inside interval i - 1 (a new piece after a
+    regime change: the leaf evaluates a piece from its origin on)."""
     from exudyn_drive.reference.hermite import marked
     from exudyn_drive.reference.leaf import Piece
 
@@ -422,26 +424,53 @@ def test_the_leafs_block_values_and_marks_equal_the_direct_evaluation(regime):
     leaf = _leaf(u=u)
     offset = {CONTACT: 0.0, GAP: -0.5 * u, BACK_FLANK: -1.5 * u}[regime]
     seen = 0
-    for trial in range(60):
+    for trial in range(300):
         n = (16, 64)[trial % 2]
         length = 2.0 ** -(6 * (trial % 3) + int(np.log2(n)))
         s0 = length * n * rng.integers(0, 2**(6 * (trial % 3))) if trial % 3 else 0.0
-        origin = 0.0 if trial % 4 < 2 else s0 + rng.uniform(0, n * length)
-        c = _taylor_like(rng, leaf.K)
+        i = int(rng.integers(0, n))
+        s_i = s0 + i * length
+        origin = 0.0 if trial % 4 < 2 or i == 0 else s_i - rng.uniform(0, length)
+        c = _taylor_like(rng, leaf.K, norm)
         c[0] += offset  # delta near the regime: some intervals marked, some not
         piece = Piece(c, origin, regime)
-        i = int(rng.integers(0, n))
         d, v, marks = leaf._evaluate(piece, s0, n, length, i)
-        d_ref, v_ref = piece.delta(s0 + np.arange(n + 1) * length)
+        d_ref, v_ref = piece.delta(s0 + np.arange(i, n + 1) * length)
         v_ref = v_ref * length
-        x = max(abs(s0 - origin), abs(s0 + n * length - origin))  # the farthest point from the origin
-        scale_d = np.polynomial.polynomial.polyval(x, np.abs(c))
-        scale_v = np.polynomial.polynomial.polyval(x, np.abs(c[1:]) * np.arange(1, leaf.K)) * length
-        # (both sides round like a sum of K terms of that size: about K eps of it)
+        # the shifted polynomial rounds like a sum of K terms |c_k| (s_i - origin + L)^k: about K eps of it
+        reach = s_i - origin + n * length
+        scale_d = np.polynomial.polynomial.polyval(reach, np.abs(c))
+        scale_v = np.polynomial.polynomial.polyval(reach, np.abs(c[1:]) * np.arange(1, leaf.K)) * length
         assert np.abs(d - d_ref).max() < 5e-14 * scale_d and np.abs(v - v_ref).max() < 5e-14 * scale_v
-        assert marks == [j for j in np.flatnonzero(marked(regime, d_ref, v_ref, u)) if j >= i]
+        assert marks == [j + i for j in np.flatnonzero(marked(regime, d_ref, v_ref, u))]
         seen += bool(marks)
-    assert 5 < seen < 55  # both outcomes tested
+    assert 20 < seen < 280  # both outcomes tested
+
+
+@pytest.mark.parametrize("regime, side", [(CONTACT, "below 0"), (GAP, "above 0"), (GAP, "below -u"),
+                                          (BACK_FLANK, "above -u")])
+def test_the_leaf_marks_an_excursion_that_only_the_hermite_samples_see(regime, side):
+    """delta inside the regime at every point of the block, but out of it in the middle of interval j: the
+    interval is marked through the Hermite samples (a quadratic: its Hermite interpolant is itself), not by
+    the shortcut that finds nothing marked."""
+    from exudyn_drive.reference.leaf import Piece
+
+    u, n, length, j = 1e-4, 64, 1 / 64, 37
+    leaf = _leaf(u=u)
+    mid, w = (j + 0.5) * length, 0.3 * length  # the excursion: |s - mid| < w (inside the interval)
+    level, sign = {"below 0": (0.0, 1.0), "above 0": (0.0, -1.0), "below -u": (-u, 1.0), "above -u": (-u, -1.0)}[side]
+    # delta = level + sign A ((s - mid)^2 - w^2), |A (s - mid)^2| <= u / 4 on the block: at the points
+    # (|s - mid| >= length / 2 > w) inside the regime, out of it for |s - mid| < w
+    A = 0.25 * u
+    c = np.zeros(leaf.K)
+    c[0], c[1], c[2] = level + sign * A * (mid**2 - w**2), -2 * sign * A * mid, sign * A
+    d, v, marks = leaf._evaluate(Piece(c, 0.0, regime), 0.0, n, length, 0)
+    assert np.all(regime_of_each(d[1:], u) == regime)
+    assert marks == [j]
+
+
+def regime_of_each(d, u):
+    return np.where(d >= 0, CONTACT, np.where(d >= -u, GAP, BACK_FLANK))
 
 
 @pytest.mark.parametrize("modes", [None, 120], ids=["full (sparse products)", "m = 120 (dense)"])
@@ -464,8 +493,9 @@ def test_the_energy_terms_equal_the_quadratic_forms(model, modes):
 
 @pytest.mark.parametrize("h", [1e-4, 1e-5], ids=["10 kHz", "100 kHz"])
 def test_threads_give_the_run_of_one_thread_bit_for_bit(model, monkeypatch, h):
-    """The regime flows built at once in two threads, and the fill's second pass in two halves: each thread computes
-    what the one thread did, on disjoint data; any race would show as a difference (or as a non-deterministic one)."""
+    """The regime flows built at once in two threads, and the fill's main pass in two halves (the first pass at
+    10 kHz, the second at 100 kHz): each thread computes what the one thread did, on disjoint data; any race would
+    show as a difference (or as a non-deterministic one)."""
     from exudyn_drive import cache
     from exudyn_drive.reference import exact
 

@@ -110,6 +110,7 @@ def _modal_like(rng, n):
     X = np.zeros((N, N))
     X[:n, n:2 * n] = np.diag(rng.uniform(0.5, 2.0, n))
     X[n:2 * n] = rng.standard_normal((n, N))
+    X[2 * n:, 2 * n:] = 0.3 * rng.standard_normal((4, 4))  # (zero rows below the generator in the drive's A)
     X[2 * n:2 * n + 2, 2 * n:2 * n + 2] = [[-0.1, 1.3], [-1.3, -0.1]]
     return X
 
@@ -126,7 +127,7 @@ def test_the_modal_patterns_product_is_the_full_product():
     out = np.empty_like(Y)
     pattern.times(Y, X, out)
     np.testing.assert_allclose(out, Y @ X, rtol=0, atol=1e-14 * np.abs(Y @ X).max())
-    assert pattern.holds(X)
+    assert pattern.holds(X) and not pattern.holds(X[:-1, :-1]) and not ModalPattern(n + 1).holds(X)
     for i, j in [(0, 0), (2, n + 3), (1, 2 * n + 1), (2 * n + 3, 4), (2 * n, n + 1)]:
         broken = X.copy()
         broken[i, j] = 1e-30

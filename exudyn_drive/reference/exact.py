@@ -35,7 +35,7 @@ on the output grid at the end, by products of expm(A h) with the states of every
 the output points after each grid point from it by the stacked powers of expm(A h_out). The
 output does not change the event search: output steps of h and of h / 2^e give the same events
 and states. The two regimes' matrices are built at once in two threads (THREADS), and the fill's
-second pass in two halves.
+main pass (the second, or the first when the output step is the grid's) in two halves.
 """
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 # than it brings: measured on 2 shared cores, the default (2 threads) made the full 10 kHz run 3 to 8
 # times slower.
 BLAS_THREADS: int | None = 1
-# Threads of a run's matrix work: the regime flows are built at once, and the fill's second pass runs in two
+# Threads of a run's matrix work: the regime flows are built at once, and the fill's main pass runs in two
 # halves; their products release the interpreter lock and take one BLAS thread each. THREADS = None: the
 # environment's EXUDYN_DRIVE_THREADS, else 2 (a sweep's worker processes, one per core, get 1:
 # `studies.executors.single_threaded_children`); 1: one after the other. Only for systems of at least

@@ -96,16 +96,16 @@ def expm(X: np.ndarray, times_X: Callable | None = None) -> np.ndarray:
     if not np.isfinite(norm):
         raise ValueError("expm: the matrix has entries that are not finite")
     mu = float(np.trace(X)) / n if n else 0.0
-    factor = 1.0
+    factor, shift = 1.0, 0.0
     if mu:
         shifted = X - mu * np.eye(n)
         norm_shifted = column_norm(shifted)
         if norm_shifted < norm:
-            X, norm, factor = shifted, norm_shifted, float(np.exp(mu))
+            X, norm, factor, shift = shifted, norm_shifted, float(np.exp(mu)), mu
     m, q, s = choose_degree(norm)
     product = None
     if times_X is not None:
-        shift, scale = (mu if factor != 1.0 else 0.0), 2.0**-s
+        scale = 2.0**-s
 
         def product(Y: np.ndarray, out: np.ndarray) -> None:  # Y @ (X - shift I) / 2^s
             times_X(Y, out)

@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse
 from scipy.linalg.lapack import dgetrs
 
 from ..analysis.divergence import EnergyMonitor, growth_message

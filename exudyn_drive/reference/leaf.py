@@ -16,9 +16,11 @@ with c_j the coefficients of delta_X about s_e and B_k, U_k the flow's Taylor co
 new delta is delta_X + ell^T E, again a polynomial; the state at the interval's end is the old
 regime's expm(A tau) Z_a plus the E(1) of every regime change in the interval.
 
-A block of n intervals [s0, s0 + L] is checked on the polynomial about s0 in y = (s - s0) / L,
-whose coefficients are L^k times the Taylor shift of the piece's to s0: delta, its rate and the
-Hermite samples of every interval at once are one product with a matrix of n alone (`_grid`).
+A block of n intervals [s0, s0 + L] is checked from its interval i on (0, or the interval after
+a regime change) on the polynomial about s_i = s0 + i L / n in y = (s - s_i) / L, whose
+coefficients are L^k times the Taylor shift of the piece's to s_i: delta, its rate and the
+Hermite samples of those intervals at once are one product with rows of a matrix of n alone
+(`_grid`).
 """
 from __future__ import annotations
 
@@ -51,25 +53,27 @@ class Piece:
         self.c, self.origin, self.regime = coeffs, float(origin), regime
 
     def delta(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """delta and its rate per unit s at the points s (directly, from the powers of s - origin)."""
+        """delta and its rate per unit s at the points s (directly, from the powers of s - origin; the leaf itself
+        uses `LeafSolver._evaluate`: this is the plain form the tests compare it with)."""
         X = np.vander(s - self.origin, self.c.size, increasing=True)
         return X @ self.c, X[:, :-1] @ (self.c[1:] * np.arange(1, self.c.size))
 
 
 def _grid(n: int, K: int) -> np.ndarray:
-    """(2 (n + 1) + 8 n, K), rows of the coefficients of a polynomial in y in [0, 1]: delta at y_j = j / n
-    (j = 0..n), its rate per interval (1 / n per unit y) there, then for each interval j delta at its end and the
-    7 Hermite samples from its ends' values and rates (`hermite.HERMITE_BASIS`; rows 2 (n + 1) + 8 j ...), the
-    values `hermite.marked` tests (read-only)."""
+    """(10 n + 2, K), rows of the coefficients of a polynomial in y: for each interval j = 0..n-1 of y in steps
+    of 1 / n, delta at y_j = j / n, its rate per interval (1 / n per unit y) there, delta at the interval's end
+    and its 7 Hermite samples from the values and rates at both ends (`hermite.HERMITE_BASIS`): the values
+    `hermite.marked` tests; then delta and its rate at y_n. The first 10 m + 2 rows are the grid of the first
+    m intervals (read-only)."""
     P = np.vander(np.arange(n + 1) / n, K, increasing=True)  # y_j^k
     D = np.zeros_like(P)
     D[:, 1:] = P[:, :-1] * (np.arange(1, K) / n)  # k y_j^(k-1) / n
     H = HERMITE_BASIS
-    tested = np.empty((n, 8, K))
-    tested[:, 0] = P[1:]
-    tested[:, 1:] = (H[None, :, 0, None] * P[:-1, None] + H[None, :, 1, None] * D[:-1, None]
-                     + H[None, :, 2, None] * P[1:, None] + H[None, :, 3, None] * D[1:, None])
-    out = np.vstack([P, D, tested.reshape(8 * n, K)])
+    rows = np.empty((n, 10, K))
+    rows[:, 0], rows[:, 1], rows[:, 2] = P[:-1], D[:-1], P[1:]
+    rows[:, 3:] = (H[None, :, 0, None] * P[:-1, None] + H[None, :, 1, None] * D[:-1, None]
+                   + H[None, :, 2, None] * P[1:, None] + H[None, :, 3, None] * D[1:, None])
+    out = np.vstack([rows.reshape(10 * n, K), P[n:], D[n:]])
     out.setflags(write=False)
     return out
 
@@ -100,7 +104,7 @@ class LeafSolver:
         matrix of binom(i, k) a^(i - k)."""
         p = self.powers
         if a == 0.0:
-            return c if scale == 1.0 else scale**p * c
+            return c if scale == 1.0 else scale**p * c  # (c itself: callers do not write to the result)
         if 1e-6 * abs(scale) <= abs(a) <= 1e6 * abs(scale) and abs(a) >= 1e-6:
             return (scale / a) ** p * (self.binom @ (a**p * c))
         return scale**p * ((self.binom * (a**p)[self.shift_pow]) @ c)
@@ -119,13 +123,22 @@ class LeafSolver:
 
     def _evaluate(self, piece: Piece, s0: float, n: int, length: float, i: int
                   ) -> tuple[np.ndarray, np.ndarray, list]:
-        """delta and its rate times ``length`` at s0 + j length (j = 0..n), and the marked ones of the intervals
-        i..n-1 (`hermite.marked`: delta at the end or a Hermite sample outside the piece's regime)."""
+        """delta and its rate times ``length`` at s0 + j length for j = i..n (index j - i), and the marked ones
+        (by j) of the intervals i..n-1 (`hermite.marked`: delta at the end or a Hermite sample outside the
+        piece's regime).
+
+        On the piece's polynomial about s_i = s0 + i length, scaled to the block's length L = n length: from a
+        point at or after the piece's origin on (i: the interval after the one of the origin, for a new piece),
+        so that the shifted coefficients are those of the piece's own stretch; their rounding is then about
+        K eps times sum_k |c_k| (s_i - origin + L)^k (a shift back to a block start before the origin cost up
+        to 1e-9 of that for a polynomial of |A tau|_1 = 8)."""
         G = self.grids.get(n)
         if G is None:
             G = self.grids[n] = cache.cached("leaf_grid", cache.digest(n, self.K), lambda: _grid(n, self.K))
-        out = G @ self.shift(piece.c, s0 - piece.origin, n * length)
-        tested = out[2 * n + 2 + 8 * i:]
+        m = n - i
+        out = G[:10 * m + 2] @ self.shift(piece.c, s0 + i * length - piece.origin, n * length)
+        d, v = out[0::10], out[1::10]
+        tested = out[:10 * m].reshape(m, 10)[:, 2:]
         r, u = piece.regime, self.u_G
         # all of them inside the regime (a NaN makes the minimum and the maximum NaN, and the test fail)
         if r == CONTACT:
@@ -136,9 +149,9 @@ class LeafSolver:
             hi = tested.max()
             inside = hi < -u and hi < 0.0
         if inside:  # nothing marked (most evaluations after a regime change)
-            return out[:n + 1], out[n + 1:2 * n + 2], []
-        bad = outside(r, tested.reshape(n - i, 8), u).any(axis=1)
-        return out[:n + 1], out[n + 1:2 * n + 2], (np.flatnonzero(bad) + i).tolist()
+            return d, v, []
+        bad = outside(r, tested, u).any(axis=1)
+        return d, v, (np.flatnonzero(bad) + i).tolist()
 
     def _block(self, level: int, s0: float) -> None:
         """Check the 2^q intervals of relative level level + q in [s0, s0 + 2^-level]; refine the marked ones."""
@@ -147,10 +160,10 @@ class LeafSolver:
         # at h / 2^MAX_LEVEL or finer (stiff or heavily damped data: the base interval is the finest level)
         q = -(-rest // -(-rest // self.CHUNK)) if rest > 0 else 0
         n, length = 2**q, 2.0 ** -(level + q)
-        i, marked, piece = 0, [], None
+        i, marked, piece, first = 0, [], None, 0
         while i < n:
             if self.piece is not piece:  # (re)evaluate with the current regime (the intervals from i on count)
-                piece = self.piece
+                piece, first = self.piece, i
                 d, v, marked = self._evaluate(piece, s0, n, length, i)
             else:
                 marked = [j for j in marked if j >= i]
@@ -158,8 +171,8 @@ class LeafSolver:
                 return
             j = marked[0]
             if q == rest:  # the finest level
-                r0 = piece.regime
-                d0, v0, d1, v1 = float(d[j]), float(v[j]), float(d[j + 1]), float(v[j + 1])
+                r0, jj = piece.regime, j - first
+                d0, v0, d1, v1 = float(d[jj]), float(v[jj]), float(d[jj + 1]), float(v[jj + 1])
                 r1 = self.check(r0, d0, v0, d1, v1)[1]
                 if r1 != r0:  # else a crossing and return inside h / 2^MAX_LEVEL: a graze, below resolution
                     thr = 0.0 if GAP in (r0, r1) and CONTACT in (r0, r1) else -self.u_G

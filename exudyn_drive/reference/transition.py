@@ -36,9 +36,11 @@ class ModalPattern:
     def holds(self, X: np.ndarray) -> bool:
         """Whether X has the pattern (exact zeros where it has none)."""
         n = self.n
+        if X.shape != (2 * n + 4, 2 * n + 4):
+            return False
         top = X[:n].copy()
         top[:, n:2 * n] -= np.diag(np.diag(X[:n, n:2 * n]))
-        return X.shape == (2 * n + 4, 2 * n + 4) and not np.any(top) and not np.any(X[2 * n:, :2 * n])
+        return not np.any(top) and not np.any(X[2 * n:, :2 * n])
 
     def times(self, Y: np.ndarray, X: np.ndarray, out: np.ndarray) -> None:
         """out = Y @ X (Y dense)."""
