@@ -36,8 +36,9 @@ the output points after each grid point from it by the stacked powers of expm(A 
 output does not change the event grid: output steps of h and of h / 2^e search the same grid and
 give the same events and states to rounding. (Inside a marked grid step the finer output checks
 its output steps before their base intervals, the output step h all base intervals at once, so a
-graze seen at the base level alone could be found at output step h only.) The two regimes' matrices are built at once in two threads (THREADS), and the fill's
-main pass (the second, or the first when the output step is the grid's) in two halves.
+graze seen at the base level alone could be found at output step h only.) The two regimes'
+matrices are built at once in two threads (THREADS), and the fill's main pass (the second, or
+the first when the output step is the grid's) in two halves.
 """
 from __future__ import annotations
 

@@ -186,8 +186,7 @@ def integrate_implicit(system: PiecewiseLinearSystem, t_end: float, h: float, y0
 
     # [K  B  f_c  s] @ [y_pred; v_pred; -1; -M(t_{n+1})] = K y_pred + B v_pred - f(t_{n+1}) in one product
     KBf = matvec_operator(np.hstack([K, B, f_const[:, None], shape[:, None]]))
-    Mop = matvec_operator(M)
-    Kop, Bop = matvec_operator(K), matvec_operator(B)
+    Mop, Bop, Kop = system.operators
     yv = np.empty(2 * n + 2)
     yv[2 * n] = -1.0
 

@@ -118,7 +118,7 @@ class PiecewiseLinearSystem:
         """(E, P_in, P_d) at the samples: mechanical energy 1/2 y'^T M y' + 1/2 y^T K y + U(delta) (U the
         potential of Delta F), power of the loads (f_c + s M(t)) . y', power of the damping y'^T B y'
         (creep included: B holds it). For `analysis.divergence`."""
-        M, B, K = self._operators
+        M, B, K = self.operators
         if any(scipy.sparse.issparse(A) for A in (M, B, K)):
             y, yd = np.ascontiguousarray(y), np.ascontiguousarray(yd)
         with np.errstate(over="ignore", invalid="ignore"):
@@ -130,8 +130,8 @@ class PiecewiseLinearSystem:
         return E, P_in, P_d
 
     @cached_property
-    def _operators(self) -> tuple:
-        """M, B, K for the products of `energy_terms` (`matvec_operator`)."""
+    def operators(self) -> tuple:
+        """M, B, K for products (`matvec_operator`: CSR where sparse), built once per system."""
         return tuple(matvec_operator(A) for A in (self.M, self.B, self.K))
 
     def full(self, y: np.ndarray) -> np.ndarray:
