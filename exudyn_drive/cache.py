@@ -58,6 +58,14 @@ def cached(kind: str, key: bytes, compute: Callable[[], T]) -> T:
     return value
 
 
+def lookup(kind: str, key: bytes) -> object | None:
+    """The value stored under (kind, key), or None (nothing stored, or the cache off)."""
+    if not ENABLED:
+        return None
+    with _LOCK:
+        return _STORE.get(kind, {}).get(key)
+
+
 def clear() -> None:
     with _LOCK:
         _STORE.clear()

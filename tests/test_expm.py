@@ -151,3 +151,90 @@ def test_expm_with_a_structured_product_equals_expm_and_scipy(shift):
         E = sl.expm(Xs)
         got = expm(Xs, lambda Y, out: pattern.times(Y, Xs, out))
         assert np.abs(got - E).max() <= 1e-13 * np.abs(E).max(), norm
+
+
+@pytest.mark.parametrize("norm", [0.5, 6.0, 7.9, 40.0], ids=["|X| 0.5", "|X| 6", "|X| 7.9", "|X| 40 (squarings)"])
+def test_the_exponential_of_a_rank_one_update_from_the_taylor_polynomial_matches_scipy(norm):
+    """exp(X + u v^T) from exp(X)'s Taylor polynomial and the rank-m correction (`expm_and_update`) against scipy's
+    expm (Pade, an independent formula) and against `expm` of the sum; exp(X) bit for bit as `expm` gives it.
+    With and without squarings (|X|_1 = 40: three), for a modal-pattern matrix and its product."""
+    from exudyn_drive.reference.expm import expm_and_update
+    from exudyn_drive.reference.transition import ModalPattern
+
+    rng = np.random.default_rng(5)
+    n = 9
+    X = _modal_like(rng, n)
+    X *= norm / np.abs(X).sum(axis=0).max()
+    u, v = np.zeros(2 * n + 4), np.zeros(2 * n + 4)
+    u[n:2 * n], v[:n] = 0.05 * norm * rng.standard_normal(n), rng.standard_normal(n)  # the mesh spring's places
+    pattern = ModalPattern(n)
+    E, Eg = expm_and_update(X, u, v, lambda Y, out: pattern.times(Y, X, out))
+    assert np.array_equal(E, expm(X, lambda Y, out: pattern.times(Y, X, out)))
+    ref = sl.expm(X + np.outer(u, v))
+    assert np.abs(Eg - ref).max() <= 1e-13 * np.abs(ref).max()
+    direct = expm(X + np.outer(u, v))
+    assert not np.array_equal(Eg, direct)  # (the correction, not the fallback)
+    assert np.abs(Eg - direct).max() <= 1e-14 * np.abs(direct).max()
+
+
+def test_the_taylor_update_is_the_difference_of_the_two_polynomials():
+    """T_m(Y + u v^T) - T_m(Y) (`taylor_update`) against the two Taylor sums term by term, in exact rationals
+    (small integer matrices: no rounding in the reference)."""
+    from fractions import Fraction
+    from math import factorial
+
+    from exudyn_drive.reference.expm import taylor_update
+
+    rng = np.random.default_rng(6)
+    n, m = 4, 7
+    Y = rng.integers(-2, 3, (n, n)).astype(float)
+    u, v = rng.integers(-2, 3, n).astype(float), rng.integers(-2, 3, n).astype(float)
+
+    def taylor_exact(A):
+        A = [[Fraction(int(x)) for x in row] for row in A]
+        power = [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+        total = [[Fraction(0)] * n for _ in range(n)]
+        for k in range(m + 1):
+            for i in range(n):
+                for j in range(n):
+                    total[i][j] += power[i][j] / factorial(k)
+            power = [[sum(power[i][l] * A[l][j] for l in range(n)) for j in range(n)] for i in range(n)]
+        return total
+
+    P, Q = taylor_exact(Y + np.outer(u, v)), taylor_exact(Y)
+    exact = np.array([[float(P[i][j] - Q[i][j]) for j in range(n)] for i in range(n)])
+    got = taylor_update(Y, u, v, m)
+    assert np.abs(got - exact).max() <= 1e-13 * np.abs(exact).max()
+
+
+def test_a_rank_one_update_beyond_the_degrees_bound_falls_back_to_its_own_exponential():
+    """Where |X + u v^T - mu I|_1 / 2^s exceeds theta_m of X's degree, the second matrix is expm of the sum itself."""
+    from exudyn_drive.reference.expm import expm_and_update
+
+    rng = np.random.default_rng(7)
+    X = rng.standard_normal((12, 12))
+    X *= 6.0 / np.abs(X).sum(axis=0).max()  # degree 42, theta 6.48, no squaring
+    u, v = 3.0 * rng.standard_normal(12), rng.standard_normal(12)
+    E, Eg = expm_and_update(X, u, v)
+    assert np.array_equal(Eg, expm(X + np.outer(u, v)))
+    assert np.abs(Eg - sl.expm(X + np.outer(u, v))).max() <= 1e-13 * np.abs(Eg).max()
+
+
+def test_the_gap_flow_from_the_contacts_polynomial_equals_its_own_exponential(model):
+    """The full drive's gap regime: its base-level matrix from the contact's Taylor polynomial (`base_matrices`)
+    against expm of the gap's own matrix (degree 42 both) and scipy's, to 1e-14 and 2e-14 of the largest entry
+    (measured 1.2e-15 and 5.5e-15; the gap's own expm is 6.7e-15 from scipy's); the contact's bit for bit as a `Flow`
+    of it alone computes it."""
+    from exudyn_drive.reference.exact import ExactPropagator
+    from exudyn_drive.reference.run import build_system
+    from exudyn_drive.reference.transition import Flow, base_matrices
+
+    p = ExactPropagator(build_system(model, "backlash"), 1e-4)
+    tau = p.h / 2.0**p.base
+    E, Eg = base_matrices(p.A["stiff"], p.u, p.ell, tau, p.n)
+    alone = Flow(p.A["stiff"], p.h, p.base, p.ell, p.u, p.e_b, p.leaf.K, p.n)
+    assert np.array_equal(E, alone.matrix(p.base))
+    own = expm(p.A["gap"] * tau)
+    assert np.abs(Eg - own).max() <= 1e-14 * np.abs(own).max()
+    ref = sl.expm(p.A["gap"] * tau)
+    assert np.abs(Eg - ref).max() <= 2e-14 * np.abs(ref).max()

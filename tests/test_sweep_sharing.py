@@ -112,6 +112,25 @@ def test_a_phase_sweep_reuses_the_transition_matrices_and_its_result():
     assert shared_run.events == own_run.events and len(own_run.events) >= 1
 
 
+def test_cached_flows_skip_the_base_matrices_and_the_lookup_finds_them(monkeypatch):
+    """A second propagator of the same system finds both flows in the cache (`cache.lookup`) and computes no base
+    matrix (the contact's Taylor polynomial, the most of a flow's work); with the cache off nothing is found."""
+    system = build_system(shared.drive_at(DEFAULT, 0.005, 200 / 3.6, 0.0), "backlash", 60)
+    pa = ExactPropagator(system, 1e-4)
+    pa.run(0.01)
+    assert cache.lookup("flow", pa._flow_digest("gap")) is pa.flow(GAP)
+    assert cache.lookup("flow", pa._flow_digest("stiff")) is pa.flow(CONTACT)
+
+    def refuse():
+        raise AssertionError("base matrices computed although both flows are cached")
+    pb = ExactPropagator(system, 1e-4)
+    monkeypatch.setattr(pb, "_base_matrices", refuse)
+    pb.run(0.01)
+    assert pb.flow(GAP) is pa.flow(GAP)
+    with cache.disabled():
+        assert cache.lookup("flow", pa._flow_digest("gap")) is None
+
+
 def test_a_system_with_other_damping_gets_its_own_flows():
     """Speed and creepage change the creep damping: nothing of the transition matrices may be reused."""
     pa = ExactPropagator(build_system(shared.drive_at(DEFAULT, 0.005, 200 / 3.6), "backlash", 40), 1e-4)

@@ -36,9 +36,11 @@ the output points after each grid point from it by the stacked powers of expm(A 
 output does not change the event grid: output steps of h and of h / 2^e search the same grid and
 give the same events and states to rounding. (Inside a marked grid step the finer output checks
 its output steps before their base intervals, the output step h all base intervals at once, so a
-graze seen at the base level alone could be found at output step h only.) The two regimes'
-matrices are built at once in two threads (THREADS), and the fill's main pass (the second, or
-the first when the output step is the grid's) in two halves.
+graze seen at the base level alone could be found at output step h only.) The gap's base-level
+matrix comes from the contact's Taylor polynomial and a correction of rank m (the degree) from
+matrix-vector products (`transition.base_matrices`): one polynomial of matrix products for both
+regimes. The two regimes' flows are then built at once in two threads (THREADS), and the fill's
+main pass (the second, or the first when the output step is the grid's) in two halves.
 """
 from __future__ import annotations
 
@@ -59,7 +61,7 @@ from .hermite import HERMITE_SAMPLES_PY, marked, regime_scalar
 from .leaf import LeafSolver
 from .system import PiecewiseLinearSystem
 from .trajectory import Trajectory
-from .transition import Flow, base_level, beta_table, taylor_terms
+from .transition import Flow, base_level, base_matrices, beta_table, taylor_terms
 
 MAX_LEVEL = 20  # h / 2^20 = 1e-10 s at h = 1e-4 s (levels below the output step)
 # The event grid's step (by default) is at most DEFAULT_EVENT_STEP, the output step of a default run, on which
@@ -245,7 +247,7 @@ class ExactPropagator:
         self.leaf = LeafSolver(K, beta, self._check, _hermite_root, system.u_G, self.base,
                                self.max_level)
         self._flows: dict[str, Flow] = {}
-        self._flow_keys: dict[str, bytes] = {}
+        self._digests: dict[str, bytes] = {}
         self._derived: dict[tuple, np.ndarray] = {}
         self.regimes_used: set[int] = set()
         self.window_level = {r: int(min(MAX_WINDOW_LEVEL, max(0, round(np.log2(WINDOW_SPAN[f] / self.h)))))
@@ -278,15 +280,32 @@ class ExactPropagator:
         self.regimes_used.add(r)
         return self._flows[key]
 
-    def _build_flow(self, key: str) -> None:
-        args = (self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K, self.n)
-        self._flow_keys[key] = digest = cache.digest(*args)
-        self._flows[key] = cache.cached("flow", digest, lambda: Flow(*args))
+    def _flow_args(self, key: str) -> tuple:
+        return self.A[key], self.h, self.base, self.ell, self.u, self.e_b, self.leaf.K, self.n
 
-    def _prepare(self, key: str) -> None:
+    def _flow_digest(self, key: str) -> bytes:
+        """The cache key of flow ``key`` (computed once); the gap's holds the contact's key too (its base matrix
+        comes from the contact's Taylor polynomial, `transition.base_matrices`)."""
+        if key not in self._digests:
+            contact = (self._flow_digest("stiff"),) if key == "gap" else ()
+            self._digests[key] = cache.digest(*self._flow_args(key), *contact)
+        return self._digests[key]
+
+    def _base_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """expm(A tau) of contact and gap on the base level tau = h / 2^base (`transition.base_matrices`)."""
+        return base_matrices(self.A["stiff"], self.u, self.ell, self.h / 2.0**self.base, self.n)
+
+    def _build_flow(self, key: str, base_matrix: np.ndarray | None = None) -> None:
+        """The flow ``key`` (from `cache` or computed; base_matrix: its expm on the base level, if at hand)."""
+        def compute() -> Flow:
+            base = base_matrix if base_matrix is not None or key != "gap" else self._base_matrices()[1]
+            return Flow(*self._flow_args(key), base_matrix=base)
+        self._flows[key] = cache.cached("flow", self._flow_digest(key), compute)
+
+    def _prepare(self, key: str, base_matrix: np.ndarray | None = None) -> None:
         """The flow ``key`` with what a run takes of it: the window's matrix and check rows, the rows of the first
         block of the event search and of the output steps of an event-grid step, the fill's step matrices."""
-        self._build_flow(key)
+        self._build_flow(key, base_matrix)
         F, p = self._flows[key], self.window_level[next(r for r, f in FLOW_OF.items() if f == key)]
         F.matrix(-p)
         F.rows(0, p, self.ell, self.ell_dot)
@@ -300,9 +319,14 @@ class ExactPropagator:
 
     def _prepare_flows(self) -> None:
         """`_prepare` every flow of the system, at once in threads (`_in_threads`; numpy's products release the
-        interpreter lock; each flow of the full drive takes about 0.1 s on one thread)."""
+        interpreter lock). With the gap to compute, first the two base matrices, the gap's from the contact's
+        Taylor polynomial (`_base_matrices`: one polynomial of matrix products instead of two)."""
         t0 = _time.perf_counter()
-        _in_threads([(self._prepare, key) for key in ("stiff", "gap") if key in self.A and key not in self._flows], self.N)
+        keys = [key for key in ("stiff", "gap") if key in self.A and key not in self._flows]
+        bases: dict[str, np.ndarray] = {}
+        if "gap" in keys and cache.lookup("flow", self._flow_digest("gap")) is None:
+            bases = dict(zip(("stiff", "gap"), self._base_matrices()))
+        _in_threads([(self._prepare, key, bases.get(key)) for key in keys], self.N)
         self.timing["matrices"] += _time.perf_counter() - t0
 
     @staticmethod
@@ -469,7 +493,7 @@ class ExactPropagator:
         it in the fill, also with `cache` off) and shared through `cache` between propagators."""
         if (kind, key, level) not in self._derived:
             self._derived[(kind, key, level)] = cache.cached(
-                kind, self._flow_keys[key] + self._modes_key + cache.digest(level), compute)
+                kind, self._flow_digest(key) + self._modes_key + cache.digest(level), compute)
         return self._derived[(kind, key, level)]
 
     def _physical_step(self, key: str, level: int) -> np.ndarray:

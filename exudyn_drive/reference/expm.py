@@ -18,8 +18,9 @@ hammering gear amplifies them.
 
 Why not `scipy.linalg.expm`: for the 378 x 378 regime matrices it takes as long as 15 matrix
 products (its norm estimates and the Pade denominator's solve), and it holds the interpreter lock
-in part, so that the two regimes' flows could not be built in two threads. This one takes 11
-products there, and numpy's products release the lock.
+in part. This one takes 11 products there (its powers cheaper: `transition.ModalPattern`), and
+the gap regime's, a rank-one change of the contact's matrix, costs matrix-vector products only
+(`expm_and_update`).
 """
 from __future__ import annotations
 
@@ -82,14 +83,9 @@ def taylor(X: np.ndarray, m: int, q: int, times_X: Callable | None = None) -> np
     return R
 
 
-def expm(X: np.ndarray, times_X: Callable | None = None) -> np.ndarray:
-    """exp(X) of a square real matrix (scaling and squaring of a Taylor polynomial, see the module).
-
-    First the trace shift (Al-Mohy and Higham 2011, sect. 3.1): exp(X) = e^mu exp(X - mu I), mu = trace(X) / n,
-    when it lowers the norm. Without it a Taylor polynomial of a matrix whose norm comes from negative
-    eigenvalues cancels: exp(-8 I) came out 9e-11 off (relative), a cluster of eigenvalues near -8 4e-10.
-    times_X(Y, out): out = Y @ X, a product that knows X's structure (`transition.ModalPattern`), used for the
-    powers of the Taylor polynomial (with the shift and the scaling applied to its result)."""
+def _plan(X: np.ndarray) -> tuple[np.ndarray, float, float, int, int, int]:
+    """(Y, e^mu, mu, m, q, s) of `expm`: the shifted matrix Y = X - mu I (mu = 0 where the shift does not lower
+    the norm), the degree m of the Taylor polynomial, its block q and the squarings s."""
     X = np.asarray(X, dtype=float)
     n = X.shape[0]
     norm = column_norm(X)
@@ -102,23 +98,76 @@ def expm(X: np.ndarray, times_X: Callable | None = None) -> np.ndarray:
         norm_shifted = column_norm(shifted)
         if norm_shifted < norm:
             X, norm, factor, shift = shifted, norm_shifted, float(np.exp(mu)), mu
-    m, q, s = choose_degree(norm)
-    product = None
-    if times_X is not None:
-        scale = 2.0**-s
+    return (X, factor, shift, *choose_degree(norm))
 
-        def product(Y: np.ndarray, out: np.ndarray) -> None:  # Y @ (X - shift I) / 2^s
-            times_X(Y, out)
-            if shift:
-                out -= shift * Y
-            if scale != 1.0:
-                out *= scale
-    E = taylor(X / 2.0**s, m, q, product)
+
+def _scaled_product(times_X: Callable | None, shift: float, s: int) -> Callable | None:
+    """out = Y @ (X - shift I) / 2^s from times_X(Y, out) = Y @ X (None: None)."""
+    if times_X is None:
+        return None
+    scale = 2.0**-s
+
+    def product(Y: np.ndarray, out: np.ndarray) -> None:
+        times_X(Y, out)
+        if shift:
+            out -= shift * Y
+        if scale != 1.0:
+            out *= scale
+    return product
+
+
+def _finish(E: np.ndarray, s: int, factor: float) -> np.ndarray:
+    """E^(2^s) times factor: the squarings and the trace shift's factor."""
     for _ in range(s):
         E = E @ E
     if factor != 1.0:
         E *= factor
     return E
+
+
+def expm(X: np.ndarray, times_X: Callable | None = None) -> np.ndarray:
+    """exp(X) of a square real matrix (scaling and squaring of a Taylor polynomial, see the module).
+
+    First the trace shift (Al-Mohy and Higham 2011, sect. 3.1): exp(X) = e^mu exp(X - mu I), mu = trace(X) / n,
+    when it lowers the norm. Without it a Taylor polynomial of a matrix whose norm comes from negative
+    eigenvalues cancels: exp(-8 I) came out 9e-11 off (relative), a cluster of eigenvalues near -8 4e-10.
+    times_X(Y, out): out = Y @ X, a product that knows X's structure (`transition.ModalPattern`), used for the
+    powers of the Taylor polynomial (with the shift and the scaling applied to its result)."""
+    Y, factor, shift, m, q, s = _plan(X)
+    return _finish(taylor(Y / 2.0**s, m, q, _scaled_product(times_X, shift, s)), s, factor)
+
+
+def taylor_update(Y: np.ndarray, u: np.ndarray, v: np.ndarray, m: int) -> np.ndarray:
+    """T_m(Y + u v^T) - T_m(Y) (T_m the Taylor polynomial of degree m), a matrix of rank at most m from 2 (m - 1)
+    matrix-vector products: sum over i + l <= m - 1 of a_i b_l^T / (i + l + 1)!, a_i = (Y + u v^T)^i u and
+    b_l = (Y^T)^l v, from (P^k - Y^k) = sum_{i < k} P^i (P - Y) Y^(k-1-i) with P - Y = u v^T."""
+    n = Y.shape[0]
+    a, b = np.empty((m, n)), np.empty((m, n))
+    a[0], b[0] = u, v
+    for i in range(1, m):
+        a[i] = Y @ a[i - 1] + u * (v @ a[i - 1])
+        b[i] = b[i - 1] @ Y
+    k = np.arange(m)
+    C = np.zeros((m, m))
+    inside = k[:, None] + k[None, :] <= m - 1
+    C[inside] = 1.0 / np.array([factorial(int(j) + 1) for j in (k[:, None] + k[None, :])[inside]], dtype=float)
+    return a.T @ (C @ b)
+
+
+def expm_and_update(X: np.ndarray, u: np.ndarray, v: np.ndarray, times_X: Callable | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """(exp(X), exp(X + u v^T)): the first as `expm` computes it (bit for bit), the second from the first's
+    Taylor polynomial and a rank-m correction (`taylor_update`, 2 (m - 1) matrix-vector products instead of
+    some 11 matrix products), then its own squarings. With X's shift mu, degree m and squarings s; where
+    |X + u v^T - mu I|_1 / 2^s exceeds theta_m, the second is `expm(X + u v^T)` itself."""
+    Y, factor, shift, m, q, s = _plan(X)
+    Yg = Y + np.outer(u, v)
+    if column_norm(Yg) / 2.0**s > dict((d, t) for d, _, t in TAYLOR_DEGREES)[m]:
+        return expm(X, times_X), expm(np.asarray(X, dtype=float) + np.outer(u, v))
+    Ys = Y / 2.0**s
+    T = taylor(Ys, m, q, _scaled_product(times_X, shift, s))
+    Tg = T + taylor_update(Ys, np.asarray(u, dtype=float) / 2.0**s, np.asarray(v, dtype=float), m)
+    return _finish(T, s, factor), _finish(Tg, s, factor)
 
 
 def backward_error_theta(m: int, terms: int = 80, u: float = 2.0**-53) -> float:

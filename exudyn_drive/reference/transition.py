@@ -5,8 +5,9 @@ b; A's last column is the back-flank load -k_G u_G V^T c, so one matrix serves c
 (b = 0) and back flank (b = 1), and a second one the gap. A flow holds
 
 - the base level L, the first with |A h / 2^L|_1 <= LEAF_NORM, where expm is evaluated
-  (`expm.expm`: a Taylor polynomial with its own scaling), and the levels L-1, ..., 0
-  (the step h) and below (steps 2^p h) by squaring, as in scaling and squaring;
+  (`expm.expm`: a Taylor polynomial with its own scaling; the gap's from the contact's polynomial,
+  `base_matrices`), and the levels L-1, ..., 0 (the step h) and below (steps 2^p h) by squaring,
+  as in scaling and squaring;
 - the Taylor data of the base interval tau = h / 2^L, for the event search inside it:
   rows ell^T (A tau)^k / k! (delta = ell^T Z as a polynomial of the fraction s of tau) and
   columns (A tau)^k v / k! for v = u tau (the mesh spring, A_gap - A_contact = u ell^T) and
@@ -16,10 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import lgamma
+from typing import Callable
 
 import numpy as np
 
-from .expm import expm
+from .expm import expm, expm_and_update
 
 LEAF_NORM = 8.0  # |A tau|_1 of the base level: its Taylor series lose about two digits to cancellation
 TAYLOR_TOL = 1e-18  # the Taylor data end where (|A tau|_1)^k / k! falls below this
@@ -50,6 +52,24 @@ class ModalPattern:
         out[:, 2 * n:] += Y[:, 2 * n:] @ X[2 * n:, 2 * n:]
 
 
+def _scaled(A: np.ndarray, tau: float, n: int | None) -> tuple[np.ndarray, Callable | None]:
+    """(A tau, the product Y -> Y @ A tau of its `ModalPattern` or None: A lacks the pattern or n is None)."""
+    X = A * tau
+    if n is None or not ModalPattern(n).holds(A):
+        return X, None
+    pattern = ModalPattern(n)
+    return X, lambda Y, out: pattern.times(Y, X, out)
+
+
+def base_matrices(A: np.ndarray, u: np.ndarray, ell: np.ndarray, tau: float, n: int | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(expm(A tau), expm((A + u ell^T) tau)): the contact's and the gap's matrices of the base level, the second
+    from the first's Taylor polynomial (`expm.expm_and_update`: matrix-vector products instead of its own
+    polynomial); the first bit for bit as a `Flow` of A computes it."""
+    X, times_X = _scaled(A, tau, n)
+    return expm_and_update(X, u * tau, ell, times_X)
+
+
 def base_level(norm: float, h: float) -> int:
     """The first dyadic level L >= 0 with norm h / 2^L <= LEAF_NORM."""
     level = max(0, int(np.ceil(np.log2(max(norm * h / LEAF_NORM, 1.0)))))
@@ -71,14 +91,14 @@ class Flow:
     """expm(A h / 2^l), cached per level, and the Taylor data of the base level."""
 
     def __init__(self, A: np.ndarray, h: float, level: int, ell: np.ndarray, u: np.ndarray, e_b: np.ndarray,
-                 terms: int, n: int | None = None):
-        """n: the number of modes of A's `ModalPattern`, whose products skip its zero blocks (when A has it)."""
+                 terms: int, n: int | None = None, base_matrix: np.ndarray | None = None):
+        """n: the number of modes of A's `ModalPattern`, whose products skip its zero blocks (when A has it);
+        base_matrix: expm(A h / 2^level) computed by the caller (`base_matrices`), else here."""
         self.A, self.h, self.base = A, float(h), int(level)
         self.tau = self.h / 2.0**self.base
-        pattern = ModalPattern(n) if n is not None and ModalPattern(n).holds(A) else None
-        X = A * self.tau
-        self.levels: dict[int, np.ndarray] = {
-            self.base: expm(X, None if pattern is None else (lambda Y, out: pattern.times(Y, X, out)))}
+        if base_matrix is None:
+            base_matrix = expm(*_scaled(A, self.tau, n))
+        self.levels: dict[int, np.ndarray] = {self.base: base_matrix}
         for lev in range(self.base - 1, -1, -1):
             self.levels[lev] = self.levels[lev + 1] @ self.levels[lev + 1]
         K = terms
