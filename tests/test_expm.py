@@ -153,23 +153,43 @@ def test_expm_with_a_structured_product_equals_expm_and_scipy(shift):
         assert np.abs(got - E).max() <= 1e-13 * np.abs(E).max(), norm
 
 
-@pytest.mark.parametrize("norm", [0.5, 6.0, 7.9, 40.0], ids=["|X| 0.5", "|X| 6", "|X| 7.9", "|X| 40 (squarings)"])
-def test_the_exponential_of_a_rank_one_update_from_the_taylor_polynomial_matches_scipy(norm):
+@pytest.mark.parametrize("case", ["|X| 0.5", "|X| 6", "|X| 7.5", "|X| 40 (squarings)", "trace shift", "v^T u != 0"])
+def test_the_exponential_of_a_rank_one_update_from_the_taylor_polynomial_matches_scipy(case):
     """exp(X + u v^T) from exp(X)'s Taylor polynomial and the rank-m correction (`expm_and_update`) against scipy's
     expm (Pade, an independent formula) and against `expm` of the sum; exp(X) bit for bit as `expm` gives it.
-    With and without squarings (|X|_1 = 40: three), for a modal-pattern matrix and its product."""
-    from exudyn_drive.reference.expm import expm_and_update
+    Without and with squarings (|X|_1 = 40: three), with the trace shift (mu != 0: exp(X + u v^T) =
+    e^mu exp(X + u v^T - mu I) with X's mu), and with v^T u != 0 (the two traces differ); u scaled so that the
+    sum's norm stays within X's degree (the correction, not the fallback, which is asserted)."""
+    from exudyn_drive.reference.expm import _plan, column_norm, expm_and_update
     from exudyn_drive.reference.transition import ModalPattern
 
     rng = np.random.default_rng(5)
     n = 9
+    N = 2 * n + 4
     X = _modal_like(rng, n)
+    if case == "trace shift":  # a strongly damped middle block: the shift lowers the norm
+        X[n:2 * n, n:2 * n] -= 30.0 * np.eye(n)
+    norm = {"|X| 0.5": 0.5, "|X| 6": 6.0, "|X| 7.5": 7.5, "|X| 40 (squarings)": 40.0, "trace shift": 6.0,
+            "v^T u != 0": 3.0}[case]
     X *= norm / np.abs(X).sum(axis=0).max()
-    u, v = np.zeros(2 * n + 4), np.zeros(2 * n + 4)
-    u[n:2 * n], v[:n] = 0.05 * norm * rng.standard_normal(n), rng.standard_normal(n)  # the mesh spring's places
+    u, v = np.zeros(N), np.zeros(N)
+    u[n:2 * n], v[:n] = rng.standard_normal(n), rng.standard_normal(n)  # the mesh spring's places: v^T u = 0
+    if case == "v^T u != 0":  # v near u's direction: v^T u about |u| |v|
+        u = rng.standard_normal(N)
+        v = u + 0.5 * rng.standard_normal(N)
+    Y, _, shift, m, _, s = _plan(X)
+    theta = dict((d, t) for d, _, t in TAYLOR_DEGREES)[m]
+    u *= 0.5 * (theta * 2.0**s - column_norm(Y)) / column_norm(np.outer(u, v))
+    assert column_norm(Y + np.outer(u, v)) / 2.0**s <= theta
+    if case == "trace shift":
+        assert shift != 0.0
+    if case == "v^T u != 0":
+        assert v @ u > 0.5 * np.linalg.norm(u) * np.linalg.norm(v)
+    else:
+        assert v @ u == 0.0
     pattern = ModalPattern(n)
-    E, Eg = expm_and_update(X, u, v, lambda Y, out: pattern.times(Y, X, out))
-    assert np.array_equal(E, expm(X, lambda Y, out: pattern.times(Y, X, out)))
+    E, Eg = expm_and_update(X, u, v, lambda Z, out: pattern.times(Z, X, out))
+    assert np.array_equal(E, expm(X, lambda Z, out: pattern.times(Z, X, out)))
     ref = sl.expm(X + np.outer(u, v))
     assert np.abs(Eg - ref).max() <= 1e-13 * np.abs(ref).max()
     direct = expm(X + np.outer(u, v))
@@ -216,7 +236,7 @@ def test_a_rank_one_update_beyond_the_degrees_bound_falls_back_to_its_own_expone
     X *= 6.0 / np.abs(X).sum(axis=0).max()  # degree 42, theta 6.48, no squaring
     u, v = 3.0 * rng.standard_normal(12), rng.standard_normal(12)
     E, Eg = expm_and_update(X, u, v)
-    assert np.array_equal(Eg, expm(X + np.outer(u, v)))
+    assert np.array_equal(E, expm(X)) and np.array_equal(Eg, expm(X + np.outer(u, v)))
     assert np.abs(Eg - sl.expm(X + np.outer(u, v))).max() <= 1e-13 * np.abs(Eg).max()
 
 

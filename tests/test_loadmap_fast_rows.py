@@ -25,12 +25,13 @@ def test_rows_without_forming_q_equal_the_rows_of_the_run_result(case, config):
     a, b = load_metrics(fast, spec), load_metrics(formed, spec)
     assert list(a) == list(b) == list(LOAD_COLUMNS)
     # A peak formed from q in two ways (V y row by row, or q = V y first) rounds differently; where it is a
-    # difference of large coordinates (the diverging run's torsion of ring 17, 0.99 rad from angles of up to
-    # 2.1e5 rad) by up to a few ulps of them: measured 2.9e-10 rad there (1.4e-15 of max |q|; 2.6e-10 relative)
+    # difference of large angles (the diverging run's torsion of ring 17, 0.99 rad from angles of up to 2.1e5 rad)
+    # by up to a few ulps of them: measured 2.6e-10 to 2.9e-10 rad there (1.2e-15 to 1.4e-15 of max |q|, which is
+    # an angle, phi_16; 2.6e-10 relative). The floor is for the angles' peaks [rad] only.
     floor = 1e-14 * float(np.abs(formed.q).max())
     for col in LOAD_COLUMNS:
         if col in NUMBERS and a[col] is not None:
-            assert a[col] == pytest.approx(b[col], rel=1e-10, abs=floor), col
+            assert a[col] == pytest.approx(b[col], rel=1e-10, abs=floor if col.endswith("[rad]") else 0.0), col
         else:  # times of the peaks, event counts, first opening, outcome: identical
             assert a[col] == b[col], col
     if case.s0 == 0.05:  # the falling branch: the run diverged and stopped early, both ways

@@ -126,9 +126,27 @@ def test_cached_flows_skip_the_base_matrices_and_the_lookup_finds_them(monkeypat
     pb = ExactPropagator(system, 1e-4)
     monkeypatch.setattr(pb, "_base_matrices", refuse)
     pb.run(0.01)
-    assert pb.flow(GAP) is pa.flow(GAP)
+    assert pb.flow(GAP) is pa.flow(GAP) and pb.flow(CONTACT) is pa.flow(CONTACT)
     with cache.disabled():
         assert cache.lookup("flow", pa._flow_digest("gap")) is None
+
+
+@pytest.mark.parametrize("evicted", ["gap", "stiff"])
+def test_a_flow_computed_beside_a_cached_one_is_the_one_computed_from_scratch(evicted):
+    """One of the two flows in the cache, the other not (evicted): the run is the one with nothing cached, bit for
+    bit (the gap's base matrix comes from the contact's polynomial either way, `ExactPropagator._build_flow`)."""
+    system = build_system(shared.drive_at(DEFAULT, 0.005, 200 / 3.6, 0.0), "backlash", 60)
+    with cache.disabled():
+        own = ExactPropagator(system, 1e-4).run(0.02)
+    pa = ExactPropagator(system, 1e-4)
+    pa.run(0.02)
+    with cache._LOCK:
+        del cache._STORE["flow"][pa._flow_digest(evicted)]
+    pb = ExactPropagator(system, 1e-4)
+    run = pb.run(0.02)
+    kept = {"gap": CONTACT, "stiff": GAP}[evicted]
+    assert pb.flow(kept) is pa.flow(kept)
+    assert np.array_equal(run.y, own.y) and np.array_equal(run.yd, own.yd) and run.events == own.events
 
 
 def test_a_system_with_other_damping_gets_its_own_flows():

@@ -82,13 +82,16 @@ FLOW_OF = {CONTACT: "stiff", BACK_FLANK: "stiff", GAP: "gap"}
 # than it brings: measured on 2 shared cores, the default (2 threads) made the full 10 kHz run 3 to 8
 # times slower.
 BLAS_THREADS: int | None = 1
-# Threads of a run's matrix work: the regime flows are built at once, and the fill's main pass runs in two
-# halves; their products release the interpreter lock and take one BLAS thread each. THREADS = None: the
-# environment's EXUDYN_DRIVE_THREADS, else 2 (a sweep's worker processes, one per core, get 1:
-# `studies.executors.single_threaded_children`); 1: one after the other. Only for systems of at least
-# THREADS_MIN_STATE states; measured, the matrix stage of a single run (median of 9, interleaved): the full drive
-# (378 states) 0.13 instead of 0.20 s, the condensed m = 120 (244) 0.046 instead of 0.067 s, m = 80 (164) 0.024
-# instead of 0.030 s, but m = 60 (124) 0.016 instead of 0.013 s and m = 40 (84) 0.0095 instead of 0.0062 s.
+# Threads of a run's matrix work: the regime flows are built at once (after the contact's Taylor polynomial, which
+# gives both base matrices: `_prepare_flows`), and the fill's main pass runs in two halves; their products release
+# the interpreter lock and take one BLAS thread each. THREADS = None: the environment's EXUDYN_DRIVE_THREADS, else 2
+# (a sweep's worker processes, one per core, get 1: `studies.executors.single_threaded_children`); 1: one after the
+# other. Only for systems of at least THREADS_MIN_STATE states. Measured, the matrix stage of a single run (median of
+# 9 to 15, interleaved): with each regime's own polynomial (an Intel Xeon) the full drive (378 states) 0.13 instead
+# of 0.20 s, the condensed m = 120 (244) 0.046 instead of 0.067 s, m = 80 (164) 0.024 instead of 0.030 s, but m = 60
+# (124) 0.016 instead of 0.013 s and m = 40 (84) 0.0095 instead of 0.0062 s; with the one polynomial (an AMD EPYC
+# whose second core is at times busy) 0.090 to 0.104 against 0.107 to 0.133 s for the full drive in one hour, and
+# 0.112 s either way in another (m = 120 0.030 and 0.031 s, m = 80 0.0135 against 0.011 s).
 THREADS: int | None = None
 THREADS_MIN_STATE = 150
 STACK = 3  # output steps after a state that the fill forms in one product (`_step_stack`)
@@ -273,10 +276,12 @@ class ExactPropagator:
         return A
 
     def flow(self, r: int) -> Flow:
-        """The flow of regime r (built on first use)."""
+        """The flow of regime r (built on first use, with the run's BLAS threads also outside a run: a threaded
+        product would round otherwise than the run's own)."""
         key = FLOW_OF[r]
         if key not in self._flows:
-            self._build_flow(key)
+            with _blas_limit():
+                self._build_flow(key)
         self.regimes_used.add(r)
         return self._flows[key]
 

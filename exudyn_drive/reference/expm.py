@@ -19,8 +19,9 @@ hammering gear amplifies them.
 Why not `scipy.linalg.expm`: for the 378 x 378 regime matrices it takes as long as 15 matrix
 products (its norm estimates and the Pade denominator's solve), and it holds the interpreter lock
 in part. This one takes 11 products there (its powers cheaper: `transition.ModalPattern`), and
-the gap regime's, a rank-one change of the contact's matrix, costs matrix-vector products only
-(`expm_and_update`).
+the gap regime's, a rank-one change of the contact's matrix, costs matrix-vector products and
+one product of rank m (`expm_and_update`: 4 ms against 52 ms for the full drive; for small
+systems about as much as its own exponential, 1.1 against 1.0 ms at 84 states).
 """
 from __future__ import annotations
 
@@ -154,16 +155,17 @@ def taylor_update(Y: np.ndarray, u: np.ndarray, v: np.ndarray, m: int) -> np.nda
     return a.T @ (C @ b)
 
 
-def expm_and_update(X: np.ndarray, u: np.ndarray, v: np.ndarray, times_X: Callable | None = None
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def expm_and_update(X: np.ndarray, u: np.ndarray, v: np.ndarray, times_X: Callable | None = None,
+                    times_Xg: Callable | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(exp(X), exp(X + u v^T)): the first as `expm` computes it (bit for bit), the second from the first's
-    Taylor polynomial and a rank-m correction (`taylor_update`, 2 (m - 1) matrix-vector products instead of
-    some 11 matrix products), then its own squarings. With X's shift mu, degree m and squarings s; where
-    |X + u v^T - mu I|_1 / 2^s exceeds theta_m, the second is `expm(X + u v^T)` itself."""
+    Taylor polynomial and a rank-m correction (`taylor_update`: 2 (m - 1) matrix-vector products and one
+    product of rank m instead of some 11 matrix products), then as many squarings as the first (s). With
+    X's shift mu, degree m and squarings s; where |X + u v^T - mu I|_1 / 2^s exceeds theta_m, the second is
+    `expm(X + u v^T, times_Xg)` itself (times_Xg: as times_X, for X + u v^T)."""
     Y, factor, shift, m, q, s = _plan(X)
     Yg = Y + np.outer(u, v)
     if column_norm(Yg) / 2.0**s > dict((d, t) for d, _, t in TAYLOR_DEGREES)[m]:
-        return expm(X, times_X), expm(np.asarray(X, dtype=float) + np.outer(u, v))
+        return expm(X, times_X), expm(np.asarray(X, dtype=float) + np.outer(u, v), times_Xg)
     Ys = Y / 2.0**s
     T = taylor(Ys, m, q, _scaled_product(times_X, shift, s))
     Tg = T + taylor_update(Ys, np.asarray(u, dtype=float) / 2.0**s, np.asarray(v, dtype=float), m)

@@ -65,9 +65,10 @@ def base_matrices(A: np.ndarray, u: np.ndarray, ell: np.ndarray, tau: float, n: 
                   ) -> tuple[np.ndarray, np.ndarray]:
     """(expm(A tau), expm((A + u ell^T) tau)): the contact's and the gap's matrices of the base level, the second
     from the first's Taylor polynomial (`expm.expm_and_update`: matrix-vector products instead of its own
-    polynomial); the first bit for bit as a `Flow` of A computes it."""
+    polynomial; where the gap's norm needs another degree, its own exponential as a `Flow` of it computes it);
+    the first bit for bit as a `Flow` of A computes it."""
     X, times_X = _scaled(A, tau, n)
-    return expm_and_update(X, u * tau, ell, times_X)
+    return expm_and_update(X, u * tau, ell, times_X, _scaled(A + np.outer(u, ell), tau, n)[1])
 
 
 def base_level(norm: float, h: float) -> int:
