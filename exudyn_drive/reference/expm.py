@@ -156,16 +156,16 @@ def taylor_update(Y: np.ndarray, u: np.ndarray, v: np.ndarray, m: int) -> np.nda
 
 
 def expm_and_update(X: np.ndarray, u: np.ndarray, v: np.ndarray, times_X: Callable | None = None,
-                    times_Xg: Callable | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    own: Callable[[], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(exp(X), exp(X + u v^T)): the first as `expm` computes it (bit for bit), the second from the first's
     Taylor polynomial and a rank-m correction (`taylor_update`: 2 (m - 1) matrix-vector products and one
     product of rank m instead of some 11 matrix products), then as many squarings as the first (s). With
     X's shift mu, degree m and squarings s; where |X + u v^T - mu I|_1 / 2^s exceeds theta_m, the second is
-    `expm(X + u v^T, times_Xg)` itself (times_Xg: as times_X, for X + u v^T)."""
+    its own exponential: own() (called only then), else `expm(X + u v^T)`."""
     Y, factor, shift, m, q, s = _plan(X)
     Yg = Y + np.outer(u, v)
     if column_norm(Yg) / 2.0**s > dict((d, t) for d, _, t in TAYLOR_DEGREES)[m]:
-        return expm(X, times_X), expm(np.asarray(X, dtype=float) + np.outer(u, v), times_Xg)
+        return expm(X, times_X), own() if own is not None else expm(np.asarray(X, dtype=float) + np.outer(u, v))
     Ys = Y / 2.0**s
     T = taylor(Ys, m, q, _scaled_product(times_X, shift, s))
     Tg = T + taylor_update(Ys, np.asarray(u, dtype=float) / 2.0**s, np.asarray(v, dtype=float), m)

@@ -68,7 +68,7 @@ def base_matrices(A: np.ndarray, u: np.ndarray, ell: np.ndarray, tau: float, n: 
     polynomial; where the gap's norm needs another degree, its own exponential as a `Flow` of it computes it);
     the first bit for bit as a `Flow` of A computes it."""
     X, times_X = _scaled(A, tau, n)
-    return expm_and_update(X, u * tau, ell, times_X, _scaled(A + np.outer(u, ell), tau, n)[1])
+    return expm_and_update(X, u * tau, ell, times_X, lambda: expm(*_scaled(A + np.outer(u, ell), tau, n)))
 
 
 def base_level(norm: float, h: float) -> int:
